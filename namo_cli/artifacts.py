@@ -1,0 +1,156 @@
+"""Every artifact path, from one artifacts root; atomic writes; ``meta.json``.
+
+A stage writes only under its own ``<root>/<stage_dir>/``. Writes go to a temporary
+file in the same directory and are renamed into place (``os.replace`` is atomic on
+POSIX), so an interrupted stage leaves the previous good artifact.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import tempfile
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from namo_cli import __version__
+from namo_cli.errors import MissingArtifactError
+
+
+@dataclass(frozen=True)
+class ArtifactPaths:
+    """Paths of every artifact under one root (``artifacts/`` by default)."""
+
+    root: Path
+
+    def stage_dir(self, stage: str) -> Path:
+        """Directory a stage writes to, e.g. ``<root>/maps``."""
+        return self.root / STAGE_DIRS[stage]
+
+    # generate-maps
+    @property
+    def maps_parquet(self) -> Path:
+        return self.stage_dir("generate-maps") / "maps.parquet"
+
+    def map_preview(self, name: str) -> Path:
+        return self.stage_dir("generate-maps") / f"{name}.png"
+
+    # run (single episodes)
+    def run_picture(self, scene: str, strategy: str, seed: int) -> Path:
+        return self.stage_dir("run") / f"{scene}_{strategy}_seed{seed}.png"
+
+    def run_record(self, scene: str, strategy: str, seed: int) -> Path:
+        return self.stage_dir("run") / f"{scene}_{strategy}_seed{seed}.json"
+
+    def meta(self, stage: str) -> Path:
+        """``meta.<stage>.json``: stages that share a directory keep separate records."""
+        return self.stage_dir(stage) / f"meta.{stage}.json"
+
+
+#: Stage name (as on the command line) -> directory under the artifacts root.
+STAGE_DIRS: dict[str, str] = {
+    "generate-maps": "maps",
+    "train-stock": "stock",
+    "eval-stock": "stock",
+    "collect-costs": "costs",
+    "train-cost": "costs",
+    "benchmark": "benchmark",
+    "report": "report",
+    "run": "runs",
+}
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    On an exception (or Ctrl-C) the temporary file is removed and ``path`` is untouched.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Write ``obj`` as indented JSON to ``path`` atomically."""
+    write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")
+
+
+def write_parquet(path: Path, frame: pd.DataFrame) -> None:
+    """Write ``frame`` to ``path`` atomically (pyarrow, no index)."""
+    with atomic_path(path) as tmp:
+        frame.to_parquet(tmp, index=False, engine="pyarrow")
+
+
+def read_parquet(path: Path, stage: str) -> pd.DataFrame:
+    """Read a parquet artifact, or raise an error that names the stage that makes it."""
+    if not path.exists():
+        raise MissingArtifactError(str(path), stage)
+    try:
+        return pd.read_parquet(path, engine="pyarrow")
+    except Exception as exc:  # pyarrow raises several types for a corrupt file
+        raise MissingArtifactError(str(path), stage, f"unreadable ({type(exc).__name__})") from exc
+
+
+def file_sha256(path: Path) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with path.open("rb") as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def write_meta(
+    paths: ArtifactPaths,
+    stage: str,
+    params: dict[str, Any],
+    inputs: list[Path],
+    outputs: list[Path],
+    summary: dict[str, Any],
+) -> Path:
+    """Record what a stage ran with: its parameters, input hashes, code version, time.
+
+    Args:
+        paths: Artifact paths.
+        stage: Stage name as on the command line.
+        params: The parameter sections the stage read, as plain data.
+        inputs: Input artifact files; each is hashed.
+        outputs: Output files the stage wrote.
+        summary: The stage's summary (counts, timings).
+
+    Returns:
+        The path of the written ``meta.json``.
+    """
+    meta = {
+        "stage": stage,
+        "code_version": __version__,
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "params": params,
+        "inputs": {str(p.relative_to(paths.root)): file_sha256(p) for p in inputs},
+        "outputs": sorted(str(p.relative_to(paths.root)) for p in outputs),
+        "summary": summary,
+    }
+    target = paths.meta(stage)
+    write_json(target, meta)
+    return target

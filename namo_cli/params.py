@@ -1,0 +1,341 @@
+"""Typed, frozen, validated parameters: ``params.yaml`` -> :class:`Params`.
+
+This is the only module that reads YAML parameters. Every section is a frozen dataclass;
+every field carries its unit in its name (``_m``, ``_s``, ``_mps``) and a one-line doc in
+its metadata (``namo params`` prints them). Loading rejects, with one line naming the
+dotted key: unknown keys, wrong types, out-of-range values, malformed YAML.
+
+Later stages add their own section here; a stage reads only its sections.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin, get_type_hints
+
+import yaml
+
+from namo_cli.errors import ParamsError
+
+
+def _p(default: Any, doc: str, **bounds: float) -> Any:
+    """A parameter field: default, one-line doc, and optional ``gt/ge/lt/le`` bounds."""
+    if isinstance(default, list):
+        default = tuple(default)
+    return field(default=default, metadata={"doc": doc, **bounds})
+
+
+@dataclass(frozen=True)
+class GridParams:
+    """Rasterisation of scenes into occupancy grids (DESIGN.md section 2)."""
+
+    resolution_m: float = _p(0.025, "cell size [m/px]; 80 px = 2 m as in the paper", gt=0, le=0.2)
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The holonomic base (the PR2 base is omnidirectional)."""
+
+    radius_m: float = _p(0.25, "robot disc radius [m]; the map is inflated by it", gt=0, le=1.0)
+    speed_mps: float = _p(0.5, "cruise speed [m/s]; bypass cost = detour length / speed", gt=0)
+    accel_mps2: float = _p(1.0, "linear acceleration limit [m/s^2]", gt=0)
+    yaw_rate_radps: float = _p(1.5, "maximum yaw rate [rad/s]", gt=0)
+
+
+@dataclass(frozen=True)
+class SensingParams:
+    """Lidar and movable-obstacle detection."""
+
+    lidar_rays: int = _p(360, "number of lidar rays over 360 degrees", ge=8, le=4096)
+    lidar_range_m: float = _p(5.0, "lidar maximum range [m]", gt=0)
+    detection_range_m: float = _p(
+        2.0, "a movable box is detected when a ray hits it within this range [m]", gt=0
+    )
+
+
+@dataclass(frozen=True)
+class SocialParams:
+    """Social cost map of eq. (2)-(3), after Renault et al. (IROS 2020)."""
+
+    allowance: Literal["half_width", "paper_double"] = _p(
+        "half_width",
+        "space allowance fed to f_conv: 'half_width' = d_obs (the public code of [4]); "
+        "'paper_double' = 2 d_obs (eq. 3 as printed)",
+    )
+    decay_per_m: float = _p(
+        0.95**10,
+        "multiplicative decay of the skeleton's cost per metre away from the skeleton "
+        "(0.95 per 0.1 m cell in the public code of [4])",
+        gt=0,
+        le=1,
+    )
+    f_conv_allowance_m: tuple[float, ...] = _p(
+        [0.0, 0.275, 0.45, 0.70, 0.90, 1.20, 1.50],
+        "f_conv breakpoints: space allowance [m] (increasing)",
+    )
+    f_conv_cost: tuple[float, ...] = _p(
+        [1.0, 1.0, 0.90, 0.78, 0.70, 0.60, 0.50],
+        "f_conv values at the breakpoints, in [0, 1]; constant beyond the last",
+    )
+
+    def __post_init__(self) -> None:
+        a, c = self.f_conv_allowance_m, self.f_conv_cost
+        if len(a) != len(c) or len(a) < 2:
+            raise ParamsError(
+                "social.f_conv_allowance_m and social.f_conv_cost must have the same length >= 2"
+            )
+        if any(b <= a_ for a_, b in zip(a, a[1:], strict=False)):
+            raise ParamsError("social.f_conv_allowance_m must be strictly increasing")
+        if any(not 0.0 <= v <= 1.0 for v in c):
+            raise ParamsError("social.f_conv_cost values must lie in [0, 1]")
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """The pybullet world (DIRECT, fixed step; see ../shared/notes/pybullet.md)."""
+
+    time_step_s: float = _p(
+        1.0 / 60.0, "physics time step [s]; 1/60 matches 1/240 within 1 mm", gt=0, le=0.1
+    )
+    box_friction: float = _p(0.5, "lateral friction of movable boxes and the ground", ge=0)
+    base_max_force_n: float = _p(300.0, "force of each holonomic base joint motor [N]", gt=0)
+    grip_max_force_n: float = _p(
+        200.0, "force of the pull constraint [N]; must exceed mu m g", gt=0
+    )
+    arm_motion_s: float = _p(1.0, "simulated time of one load or unload arm motion [s]", ge=0)
+    grasp_standoff_m: float = _p(
+        0.05, "gap between robot disc and box face when grasping [m]", ge=0
+    )
+    goal_tolerance_m: float = _p(
+        0.1, "path following ends within this distance of the goal [m]", gt=0
+    )
+    follower_kp: float = _p(2.0, "PID proportional gain on cross-track error [1/s]", ge=0)
+    follower_ki: float = _p(0.0, "PID integral gain [1/s^2]", ge=0)
+    follower_kd: float = _p(0.1, "PID derivative gain [-]", ge=0)
+    lookahead_m: float = _p(0.3, "carrot distance along the path [m]", gt=0)
+    episode_budget_s: float = _p(300.0, "simulated time after which an episode fails [s]", gt=0)
+
+
+@dataclass(frozen=True)
+class ProceduralParams:
+    """The seeded generator of random indoor layouts (rooms, corridors, doors)."""
+
+    width_m: float = _p(8.0, "layout width [m]", gt=2, le=50)
+    height_m: float = _p(6.0, "layout height [m]", gt=2, le=50)
+    corridor_width_min_m: float = _p(0.8, "narrowest corridor [m]", gt=0)
+    corridor_width_max_m: float = _p(1.6, "widest corridor [m]", gt=0)
+    door_width_m: float = _p(0.9, "door opening [m]", gt=0)
+    wall_thickness_m: float = _p(0.1, "interior wall thickness [m]", gt=0)
+    box_size_min_m: float = _p(0.3, "smallest movable box side [m]", gt=0)
+    box_size_max_m: float = _p(0.5, "largest movable box side [m]", gt=0)
+    clutter_max: int = _p(3, "at most this many static clutter blocks per layout", ge=0, le=50)
+    boxes: int = _p(1, "movable boxes placed on the shortest path", ge=1, le=5)
+
+    def __post_init__(self) -> None:
+        if self.corridor_width_min_m > self.corridor_width_max_m:
+            raise ParamsError("maps.procedural.corridor_width_min_m exceeds corridor_width_max_m")
+        if self.box_size_min_m > self.box_size_max_m:
+            raise ParamsError("maps.procedural.box_size_min_m exceeds box_size_max_m")
+
+
+@dataclass(frozen=True)
+class MapsParams:
+    """Stage ``generate-maps``: rasterise every scene and preview it."""
+
+    random_count: int = _p(0, "procedural layouts to add beside the paper's scenes", ge=0)
+    procedural: ProceduralParams = field(default_factory=ProceduralParams)
+
+
+@dataclass(frozen=True)
+class Params:
+    """All parameters, one section per concern or stage."""
+
+    seed: int = _p(0, "master seed; every stage derives its generators from it", ge=0)
+    grid: GridParams = field(default_factory=GridParams)
+    robot: RobotParams = field(default_factory=RobotParams)
+    sensing: SensingParams = field(default_factory=SensingParams)
+    social: SocialParams = field(default_factory=SocialParams)
+    maps: MapsParams = field(default_factory=MapsParams)
+    sim: SimParams = field(default_factory=SimParams)
+
+    def section(self, name: str) -> Any:
+        """A section by name, e.g. ``params.section("robot")``."""
+        return getattr(self, name)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested data (tuples as lists), e.g. for ``meta.json``."""
+        return _plain(dataclasses.asdict(self))
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def load_params(path: Path | None, overrides: list[str] | tuple[str, ...] = ()) -> Params:
+    """Load ``params.yaml`` (or the defaults when ``path`` is None) and apply ``--set``s.
+
+    Args:
+        path: The YAML file; ``None`` uses the built-in defaults (the paper's values).
+        overrides: ``key=value`` strings with dotted keys, e.g. ``robot.speed_mps=0.4``;
+            the value is parsed as YAML (``0.4``, ``true``, ``[1, 2]``).
+
+    Returns:
+        The validated, frozen parameters.
+
+    Raises:
+        ParamsError: One line naming the file or key at fault.
+    """
+    data: dict[str, Any] = {}
+    if path is not None:
+        if not path.is_file():
+            raise ParamsError(f"parameter file {path} not found")
+        try:
+            loaded = yaml.safe_load(path.read_text(encoding="utf-8"))
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            raise ParamsError(f"{path}: malformed YAML{where}") from exc
+        if loaded is None:
+            loaded = {}
+        if not isinstance(loaded, dict):
+            raise ParamsError(f"{path}: expected a mapping of sections at the top level")
+        data = loaded
+    for item in overrides:
+        _apply_override(data, item)
+    return from_dict(Params, data)
+
+
+def _apply_override(data: dict[str, Any], item: str) -> None:
+    key, sep, raw = item.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ParamsError(f"--set expects key=value, got {item!r}")
+    _check_known_key(key)
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError as exc:
+        raise ParamsError(f"--set {key}: value {raw!r} is not valid YAML") from exc
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        child = node.get(part)
+        if not isinstance(child, dict):
+            child = {}
+            node[part] = child
+        node = child
+    node[parts[-1]] = value
+
+
+def _check_known_key(dotted: str) -> None:
+    cls: Any = Params
+    for part in dotted.split("."):
+        if not (
+            dataclasses.is_dataclass(cls) and part in {f.name for f in dataclasses.fields(cls)}
+        ):
+            raise ParamsError(f"--set: unknown parameter '{dotted}'")
+        cls = get_type_hints(cls)[part]
+
+
+def from_dict(cls: type, data: Any, prefix: str = "") -> Any:
+    """Build dataclass ``cls`` from nested plain data, validating every key.
+
+    Raises:
+        ParamsError: naming the dotted key that is unknown, mistyped or out of range.
+    """
+    where = prefix.rstrip(".") or "params"
+    if not isinstance(data, dict):
+        raise ParamsError(f"{where}: expected a mapping, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ParamsError(f"unknown parameter '{prefix}{unknown[0]}'")
+    hints = get_type_hints(cls)
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        key = f"{prefix}{name}"
+        hint = hints[name]
+        if dataclasses.is_dataclass(hint):
+            kwargs[name] = from_dict(hint, value, key + ".")
+            continue
+        kwargs[name] = _coerce(key, hint, value)
+        _check_bounds(key, kwargs[name], fields[name].metadata)
+    try:
+        return cls(**kwargs)
+    except ParamsError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ParamsError(f"{where}: {exc}") from exc
+
+
+def _coerce(key: str, hint: Any, value: Any) -> Any:
+    origin = get_origin(hint)
+    if origin is Literal:
+        choices = get_args(hint)
+        if value not in choices:
+            raise ParamsError(f"parameter '{key}' must be one of {list(choices)}, got {value!r}")
+        return value
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in get_args(hint) if a is not type(None)]
+        if value is None:
+            return None
+        return _coerce(key, args[0], value)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ParamsError(f"parameter '{key}' must be a list, got {value!r}")
+        (item_type, _ellipsis) = get_args(hint)
+        return tuple(_coerce(f"{key}[{i}]", item_type, v) for i, v in enumerate(value))
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ParamsError(f"parameter '{key}' must be true or false, got {value!r}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParamsError(f"parameter '{key}' must be an integer, got {value!r}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParamsError(f"parameter '{key}' must be a number, got {value!r}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ParamsError(f"parameter '{key}' must be a string, got {value!r}")
+        return value
+    raise ParamsError(f"parameter '{key}' has an unsupported type {hint}")  # pragma: no cover
+
+
+def _check_bounds(key: str, value: Any, meta: Any) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return
+    tests = {
+        "gt": (lambda v, b: v > b, ">"),
+        "ge": (lambda v, b: v >= b, ">="),
+        "lt": (lambda v, b: v < b, "<"),
+        "le": (lambda v, b: v <= b, "<="),
+    }
+    for name, (ok, sign) in tests.items():
+        if name in meta and not ok(value, meta[name]):
+            raise ParamsError(f"parameter '{key}' must be {sign} {meta[name]}, got {value!r}")
+
+
+def describe(cls: type = Params, prefix: str = "") -> list[tuple[str, str, str]]:
+    """Every parameter as ``(dotted key, default, doc)``, for ``namo params``."""
+    rows: list[tuple[str, str, str]] = []
+    hints = get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(hints[f.name]):
+            rows.extend(describe(hints[f.name], f"{prefix}{f.name}."))
+        else:
+            default = f.default if f.default is not dataclasses.MISSING else ""
+            rows.append((f"{prefix}{f.name}", repr(_plain(default)), f.metadata.get("doc", "")))
+    return rows

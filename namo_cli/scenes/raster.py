@@ -1,0 +1,129 @@
+"""Rasterise a scene into occupancy grids, and check its geometry.
+
+The static grid holds walls, static rectangles and a real map's occupied cells;
+movable boxes are kept apart (``box_masks``) because the robot does not know them
+until it detects them (DESIGN.md section 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import zoom
+
+from namo_cli.errors import SceneError
+from namo_cli.geometry.grid import GridSpec, rasterize_aabb, rasterize_rectangle
+from namo_cli.geometry.inflate import inflate
+from namo_cli.scenes.scene import MovableBox, OccupancyImage, Rect, Scene
+
+
+@dataclass(frozen=True, eq=False)
+class SceneGrid:
+    """A scene at the working resolution.
+
+    Attributes:
+        spec: Where the grid lies in the world.
+        static: ``(H, W) bool``, True = static obstacle.
+        box_masks: One ``(H, W) bool`` footprint per movable box, in scene order.
+        start_region: ``(H, W) bool`` cells of the start region.
+        goal_region: ``(H, W) bool`` cells of the goal region.
+    """
+
+    spec: GridSpec
+    static: np.ndarray
+    box_masks: tuple[np.ndarray, ...]
+    start_region: np.ndarray
+    goal_region: np.ndarray
+
+    @property
+    def boxes_union(self) -> np.ndarray:
+        """``(H, W) bool``: every movable box's footprint."""
+        out = np.zeros(self.spec.shape, dtype=bool)
+        for mask in self.box_masks:
+            out |= mask
+        return out
+
+
+def box_mask(spec: GridSpec, box: MovableBox) -> np.ndarray:
+    """``(H, W) bool`` footprint of a movable box."""
+    return rasterize_rectangle(spec, (box.x_m, box.y_m), (box.size_x_m, box.size_y_m), box.yaw_rad)
+
+
+def rect_mask(spec: GridSpec, rect: Rect) -> np.ndarray:
+    """``(H, W) bool`` cells of an axis-aligned rectangle."""
+    return rasterize_aabb(spec, rect.x_min, rect.y_min, rect.x_max, rect.y_max)
+
+
+def _resample_occupancy(image: OccupancyImage, spec: GridSpec) -> np.ndarray:
+    """Nearest-neighbour resampling of a real map onto ``spec``; outside the image is free."""
+    factor = image.resolution_m / spec.resolution_m
+    resampled = zoom(image.occupied.astype(np.uint8), factor, order=0).astype(bool)
+    out = np.zeros(spec.shape, dtype=bool)
+    row0, col0 = spec.world_to_cell(image.origin_x_m + 1e-9, image.origin_y_m + 1e-9)
+    h, w = resampled.shape
+    r0, c0 = max(row0, 0), max(col0, 0)
+    r1, c1 = min(row0 + h, spec.shape[0]), min(col0 + w, spec.shape[1])
+    if r0 < r1 and c0 < c1:
+        out[r0:r1, c0:c1] = resampled[r0 - row0 : r1 - row0, c0 - col0 : c1 - col0]
+    return out
+
+
+def rasterize_scene(scene: Scene, resolution_m: float) -> SceneGrid:
+    """Rasterise ``scene`` at ``resolution_m`` [m/px] (0.025 in the paper)."""
+    spec = GridSpec.covering(scene.width_m, scene.height_m, resolution_m)
+    static = np.zeros(spec.shape, dtype=bool)
+    for rect in scene.static:
+        static |= rect_mask(spec, rect)
+    if scene.static_map is not None:
+        static |= _resample_occupancy(scene.static_map, spec)
+    return SceneGrid(
+        spec=spec,
+        static=static,
+        box_masks=tuple(box_mask(spec, b) for b in scene.boxes),
+        start_region=rect_mask(spec, scene.start_region),
+        goal_region=rect_mask(spec, scene.goal_region),
+    )
+
+
+def validate_scene(scene: Scene, robot_radius_m: float, resolution_m: float) -> SceneGrid:
+    """Check a scene's geometry; return its grid.
+
+    Rejected: a start or goal region, or a box, leaving the bounds; a start or goal
+    region overlapping a static obstacle or a movable box; a region with no cell where
+    the robot (a disc of ``robot_radius_m``) fits.
+
+    Raises:
+        SceneError: One line naming the scene and the fault.
+    """
+    bounds = Rect(0.0, 0.0, scene.width_m, scene.height_m)
+    for label, rect in (("start_region", scene.start_region), ("goal_region", scene.goal_region)):
+        if (
+            rect.x_min < bounds.x_min
+            or rect.y_min < bounds.y_min
+            or rect.x_max > bounds.x_max
+            or rect.y_max > bounds.y_max
+        ):
+            raise SceneError(f"scene '{scene.name}': {label} leaves the bounds {bounds.as_list()}")
+    for box in scene.boxes:
+        br = box.bounding_rect()
+        if br.x_min < 0 or br.y_min < 0 or br.x_max > scene.width_m or br.y_max > scene.height_m:
+            raise SceneError(f"scene '{scene.name}': box '{box.name}' leaves the bounds")
+    grid = rasterize_scene(scene, resolution_m)
+    blocked_for_robot = inflate(grid.static, robot_radius_m, resolution_m)
+    for label, region in (("start_region", grid.start_region), ("goal_region", grid.goal_region)):
+        if not region.any():
+            raise SceneError(f"scene '{scene.name}': {label} is smaller than one cell")
+        if (region & grid.static).any():
+            raise SceneError(f"scene '{scene.name}': {label} lies in a static obstacle")
+        if (region & grid.boxes_union).any():
+            raise SceneError(f"scene '{scene.name}': {label} overlaps a movable box")
+        if not (region & ~blocked_for_robot).any():
+            raise SceneError(
+                f"scene '{scene.name}': {label} has no pose where the robot "
+                f"(radius {robot_radius_m} m) fits"
+            )
+    for box, mask in zip(scene.boxes, grid.box_masks, strict=True):
+        if (mask & grid.static).sum() > 0.05 * max(mask.sum(), 1):
+            raise SceneError(f"scene '{scene.name}': box '{box.name}' lies in a static obstacle")
+    return grid

@@ -1,0 +1,65 @@
+"""The scenes shipped with namo (the paper's environments), found by name.
+
+Scene files live in ``namo_cli/scenes/data/``. The evaluation environments ``a``..``f``
+and the realistic ones ``A``..``C`` differ only by case, so their files carry a prefix
+(``eval_a.yaml``, ``realistic_A.yaml``): a clone on a case-insensitive file system
+(macOS, Windows) must not merge them. ``resolve_scene`` accepts a shipped scene's name or
+a path to a scene file anywhere.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from namo_cli.errors import SceneError
+from namo_cli.scenes.scene import Scene, load_scene_file
+
+#: The paper's environments (scene name -> file), in the order the paper introduces them.
+PAPER_SCENES: dict[str, str] = {
+    "train_1": "train_1.yaml",  # Fig. 5, layout 1
+    "train_2": "train_2.yaml",  # Fig. 5, layout 1, start and goal swapped
+    "train_3": "train_3.yaml",  # Fig. 5, layout 2
+    "train_4": "train_4.yaml",  # Fig. 5, layout 2, start and goal swapped
+    "pybullet_1": "pybullet_1.yaml",  # Fig. 4, left
+    "pybullet_2": "pybullet_2.yaml",  # Fig. 4, right
+    "a": "eval_a.yaml",  # Fig. 8 / Table II
+    "b": "eval_b.yaml",
+    "c": "eval_c.yaml",
+    "d": "eval_d.yaml",
+    "e": "eval_e.yaml",
+    "f": "eval_f.yaml",
+    "A": "realistic_A.yaml",  # Fig. 9 / Table III
+    "B": "realistic_B.yaml",
+    "C": "realistic_C.yaml",
+}
+
+
+def scene_data_dir() -> Path:
+    """The package directory holding the shipped scene files."""
+    return Path(str(resources.files("namo_cli.scenes") / "data"))
+
+
+def shipped_scene_names() -> list[str]:
+    """Names of the shipped scenes, in the paper's order."""
+    return list(PAPER_SCENES)
+
+
+def scenes_of_kind(kind: str) -> list[str]:
+    """Shipped scene names of one kind (``training``, ``evaluation``, ...)."""
+    return [n for n in PAPER_SCENES if resolve_scene(n).kind == kind]
+
+
+def resolve_scene(name_or_path: str) -> Scene:
+    """A shipped scene by name, or a scene file by path.
+
+    Raises:
+        SceneError: Unknown name (the message lists the known ones) or a bad file.
+    """
+    if name_or_path in PAPER_SCENES:
+        return load_scene_file(scene_data_dir() / PAPER_SCENES[name_or_path])
+    candidate = Path(name_or_path)
+    if candidate.suffix in {".yaml", ".yml"} or candidate.is_file():
+        return load_scene_file(candidate)
+    known = ", ".join(PAPER_SCENES)
+    raise SceneError(f"unknown scene '{name_or_path}' (known: {known}; or give a scene file path)")
