@@ -127,3 +127,26 @@ def validate_scene(scene: Scene, robot_radius_m: float, resolution_m: float) -> 
         if (mask & grid.static).sum() > 0.05 * max(mask.sum(), 1):
             raise SceneError(f"scene '{scene.name}': box '{box.name}' lies in a static obstacle")
     return grid
+
+
+def nearest_free_cell(
+    free: np.ndarray, spec: GridSpec, x_m: float, y_m: float, within: np.ndarray | None = None
+) -> tuple[int, int] | None:
+    """The free cell closest to world point ``(x_m, y_m)``.
+
+    Args:
+        free: ``(H, W) bool``, True where the robot's centre may be.
+        spec: The grid.
+        x_m, y_m: The point [m].
+        within: Optional ``(H, W) bool`` restricting the candidates (e.g. a region).
+
+    Returns:
+        ``(row, col)``, or ``None`` when no candidate is free.
+    """
+    candidates = free if within is None else free & within
+    rows, cols = np.nonzero(candidates)
+    if rows.size == 0:
+        return None
+    r, c = spec.world_to_cell(x_m, y_m)
+    k = int(np.argmin((rows - r) ** 2 + (cols - c) ** 2))
+    return int(rows[k]), int(cols[k])

@@ -1,0 +1,200 @@
+"""The ``namo`` command line: parse, load parameters, call ``stages.<x>.run``; nothing else.
+
+Every stage of DESIGN.md section 1 is a command. A user mistake (bad parameters, unknown
+scene, missing artifact) is one line on stderr, ``namo: error: ...``, and exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from namo_cli.errors import EXIT_BAD_INPUT, NamoInputError, NotBuiltYetError
+from namo_cli.params import Params, describe, load_params
+
+app = typer.Typer(
+    name="namo",
+    help="Navigation among movable obstacles with total-time optimisation: the paper's "
+    "pipeline, stage by stage (see README.md).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+@dataclass(frozen=True)
+class Context:
+    """What the global options give every command."""
+
+    params_path: Path | None
+    overrides: tuple[str, ...]
+    artifacts: Path
+    seed: int | None
+
+    def params(self) -> Params:
+        overrides = self.overrides
+        if self.seed is not None:
+            overrides = (*overrides, f"seed={self.seed}")
+        return load_params(self.params_path, overrides)
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"namo: error: {message}", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _context(ctx: typer.Context) -> Context:
+    obj = ctx.obj
+    assert isinstance(obj, Context)
+    return obj
+
+
+def _run_stage(ctx: typer.Context, fn: Any, **kwargs: Any) -> dict[str, Any]:
+    c = _context(ctx)
+    try:
+        return fn(c.params(), c.artifacts, **kwargs)
+    except NamoInputError as exc:
+        _fail(str(exc))
+    except KeyboardInterrupt:
+        typer.echo(
+            "namo: interrupted; the previous artifacts are intact (writes are atomic)", err=True
+        )
+        raise typer.Exit(130) from None
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _print_summary(summary: dict[str, Any]) -> None:
+    typer.echo(json.dumps(summary, indent=2, sort_keys=True, default=str))
+
+
+@app.callback()
+def main_options(
+    ctx: typer.Context,
+    params: Annotated[
+        Path | None,
+        typer.Option(
+            "--params",
+            help="Parameter file [default: ./params.yaml if present, else the built-in "
+            "defaults, which equal the shipped params.yaml].",
+        ),
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Override one parameter, dotted key: --set robot.speed_mps=0.4."),
+    ] = None,
+    artifacts: Annotated[
+        Path, typer.Option("--artifacts", help="Root directory of every artifact.")
+    ] = Path("artifacts"),
+    seed: Annotated[int | None, typer.Option("--seed", help="Master seed (params: seed).")] = None,
+) -> None:
+    """Global options, shared by every stage."""
+    # An explicit --params must exist; without one, ./params.yaml is used when present.
+    params_path = params
+    if params_path is None and Path("params.yaml").is_file():
+        params_path = Path("params.yaml")
+    ctx.obj = Context(params_path, tuple(set_ or ()), artifacts, seed)
+
+
+@app.command("generate-maps")
+def generate_maps(
+    ctx: typer.Context,
+    scene: Annotated[
+        list[str] | None,
+        typer.Option("--scene", help="Extra scene file (or shipped name), beside the paper's."),
+    ] = None,
+    random: Annotated[
+        int | None,
+        typer.Option("--random", min=0, help="Procedural layouts to add (params: maps.random_count)."),
+    ] = None,
+) -> None:
+    """Rasterise every scene into artifacts/maps/maps.parquet and PNG previews."""
+    from stages import generate_maps as stage
+
+    _print_summary(_run_stage(ctx, stage.run, scenes=scene, random_count=random))
+
+
+def _not_built(stage: str, issue: int) -> None:
+    _fail(str(NotBuiltYetError(f"`namo {stage}` is not built yet (tracked in issue #{issue})")))
+
+
+@app.command("train-stock")
+def train_stock() -> None:
+    """Train the PPO stock-region policies, with and without social cost (Table I)."""
+    _not_built("train-stock", 4)
+
+
+@app.command("eval-stock")
+def eval_stock() -> None:
+    """Compare RL, search and sampling stock-region proposers (Table I, Fig. 6)."""
+    _not_built("eval-stock", 4)
+
+
+@app.command("collect-costs")
+def collect_costs() -> None:
+    """Run real removals in pybullet into the removal-time dataset."""
+    _not_built("collect-costs", 5)
+
+
+@app.command("train-cost")
+def train_cost() -> None:
+    """Train the CNN removal-time estimator (D_abs vs D_avg)."""
+    _not_built("train-cost", 5)
+
+
+@app.command("benchmark")
+def benchmark() -> None:
+    """Run bypass, removal and ours on the evaluation scenes (Tables II and III)."""
+    _not_built("benchmark", 6)
+
+
+@app.command("report")
+def report() -> None:
+    """Write artifacts/report/report.md: every table beside the paper's, with figures."""
+    _not_built("report", 6)
+
+
+@app.command("run")
+def run_episode() -> None:
+    """Run one episode on one scene with one strategy, and draw it."""
+    _not_built("run", 3)
+
+
+@app.command("repro")
+def repro(ctx: typer.Context) -> None:
+    """Run every built stage in order (at this milestone: generate-maps)."""
+    from stages import repro as stage
+
+    _print_summary(_run_stage(ctx, stage.run))
+
+
+@app.command("params")
+def show_params(ctx: typer.Context) -> None:
+    """List every parameter with its value in force and what it means."""
+    c = _context(ctx)
+    try:
+        values = c.params().to_dict()
+    except NamoInputError as exc:
+        _fail(str(exc))
+    for key, _default, doc in describe():
+        node: Any = values
+        for part in key.split("."):
+            node = node[part]
+        typer.echo(f"{key} = {json.dumps(node)}    # {doc}")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except NamoInputError as exc:  # raised outside a stage, e.g. while parsing options
+        typer.echo(f"namo: error: {exc}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+if __name__ == "__main__":
+    main()

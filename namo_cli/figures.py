@@ -1,0 +1,109 @@
+"""Every picture namo draws (matplotlib, Agg backend, written atomically as PNG).
+
+Colours follow the paper's figures: static obstacles black, movable boxes green, stock
+regions blue, the goal red.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Polygon, Rectangle  # noqa: E402
+
+from namo_cli.artifacts import atomic_path  # noqa: E402
+from namo_cli.scenes.raster import SceneGrid  # noqa: E402
+from namo_cli.scenes.scene import Rect, Scene  # noqa: E402
+
+STATIC_COLOUR = "black"
+BOX_COLOUR = "tab:green"
+START_COLOUR = "tab:blue"
+GOAL_COLOUR = "tab:red"
+PATH_COLOUR = "tab:orange"
+
+
+def _extent(grid: SceneGrid) -> tuple[float, float, float, float]:
+    h, w = grid.spec.shape
+    r = grid.spec.resolution_m
+    x0, y0 = grid.spec.origin_x_m, grid.spec.origin_y_m
+    return (x0, x0 + w * r, y0, y0 + h * r)
+
+
+def _region(ax: plt.Axes, rect: Rect, colour: str, label: str) -> None:
+    ax.add_patch(
+        Rectangle(
+            (rect.x_min, rect.y_min),
+            rect.x_max - rect.x_min,
+            rect.y_max - rect.y_min,
+            facecolor=colour,
+            alpha=0.2,
+            edgecolor=colour,
+            linewidth=1.5,
+            linestyle="--",
+            label=label,
+        )
+    )
+
+
+def draw_scene(ax: plt.Axes, scene: Scene, grid: SceneGrid) -> None:
+    """Draw a scene on ``ax``: static map, boxes, start and goal regions, in metres."""
+    ax.imshow(
+        np.where(grid.static, 0.0, 1.0),
+        cmap="gray",
+        vmin=0.0,
+        vmax=1.0,
+        origin="lower",
+        extent=_extent(grid),
+        interpolation="nearest",
+    )
+    _region(ax, scene.start_region, START_COLOUR, "start region")
+    _region(ax, scene.goal_region, GOAL_COLOUR, "goal region")
+    for i, box in enumerate(scene.boxes):
+        ax.add_patch(
+            Polygon(
+                box.corners(),
+                closed=True,
+                facecolor=BOX_COLOUR,
+                edgecolor="darkgreen",
+                label="movable box" if i == 0 else None,
+            )
+        )
+        ax.annotate(box.name, (box.x_m, box.y_m), ha="center", va="center", fontsize=6)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal")
+    ax.set_xlim(0, scene.width_m)
+    ax.set_ylim(0, scene.height_m)
+
+
+def save_map_preview(
+    path: Path,
+    scene: Scene,
+    grid: SceneGrid,
+    path_xy_m: np.ndarray | None = None,
+) -> None:
+    """Write the preview of one map: static black, boxes green, regions marked.
+
+    Args:
+        path: PNG to write.
+        scene: The scene.
+        grid: Its rasterisation.
+        path_xy_m: ``(N, 2)`` shortest static path between the region centres [m], drawn
+            dashed when given (it should cross the boxes: that is the NAMO situation).
+    """
+    aspect = scene.height_m / scene.width_m
+    fig, ax = plt.subplots(figsize=(6.0, max(2.5, 6.0 * aspect) + 0.6), dpi=110)
+    draw_scene(ax, scene, grid)
+    if path_xy_m is not None and len(path_xy_m):
+        ax.plot(path_xy_m[:, 0], path_xy_m[:, 1], "--", color=PATH_COLOUR, lw=1.2, label="shortest path")
+    ax.set_title(f"{scene.name} ({scene.kind})", fontsize=10)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=4, fontsize=7, frameon=False)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)

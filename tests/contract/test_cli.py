@@ -1,0 +1,97 @@
+"""The CLI contract: every stage listed with help; mistakes are one line and exit code 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from namo_cli.cli import app
+
+STAGES = [
+    "generate-maps",
+    "train-stock",
+    "eval-stock",
+    "collect-costs",
+    "train-cost",
+    "benchmark",
+    "report",
+    "repro",
+    "run",
+]
+runner = CliRunner()
+
+
+def test_help_lists_every_stage() -> None:
+    result = runner.invoke(app, ["--help"])
+    assert result.exit_code == 0
+    for stage in STAGES:
+        assert stage in result.output
+    for option in ("--params", "--set", "--artifacts", "--seed"):
+        assert option in result.output
+
+
+@pytest.mark.parametrize("stage", STAGES)
+def test_each_stage_has_help(stage: str) -> None:
+    result = runner.invoke(app, [stage, "--help"])
+    assert result.exit_code == 0
+    assert "Usage" in result.output
+
+
+def test_unbuilt_stage_says_so_and_exits_2() -> None:
+    result = runner.invoke(app, ["benchmark"])
+    assert result.exit_code == 2
+    assert "not built yet" in result.output
+
+
+def test_unknown_set_key_exits_2_and_writes_nothing(tmp_path: Path) -> None:
+    root = tmp_path / "art"
+    result = runner.invoke(
+        app, ["--artifacts", str(root), "--set", "robot.nope=1", "generate-maps"]
+    )
+    assert result.exit_code == 2
+    assert "unknown parameter 'robot.nope'" in result.output
+    assert not root.exists()
+
+
+def test_malformed_params_file_exits_2(tmp_path: Path) -> None:
+    bad = tmp_path / "p.yaml"
+    bad.write_text("robot: {radius_m: 0.3\n")
+    result = runner.invoke(app, ["--params", str(bad), "params"])
+    assert result.exit_code == 2
+    assert "malformed YAML" in result.output
+
+
+def test_explicit_missing_params_file_exits_2(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["--params", str(tmp_path / "none.yaml"), "params"])
+    assert result.exit_code == 2
+
+
+def test_unknown_scene_exits_2(tmp_path: Path) -> None:
+    root = tmp_path / "art"
+    result = runner.invoke(app, ["--artifacts", str(root), "generate-maps", "--scene", "zz"])
+    assert result.exit_code == 2
+    assert "unknown scene 'zz'" in result.output
+    assert not (root / "maps" / "maps.parquet").exists()
+
+
+def test_params_command_lists_keys_with_overrides() -> None:
+    result = runner.invoke(app, ["--set", "robot.speed_mps=0.4", "params"])
+    assert result.exit_code == 0
+    assert "robot.speed_mps = 0.4" in result.output
+
+
+def test_console_script_error_is_one_line_on_stderr(tmp_path: Path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "namo_cli.cli", "--set", "bogus=1", "params"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        check=False,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert lines == ["namo: error: --set: unknown parameter 'bogus'"]
