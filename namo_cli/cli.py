@@ -85,7 +85,9 @@ def main_options(
     ] = None,
     set_: Annotated[
         list[str] | None,
-        typer.Option("--set", help="Override one parameter, dotted key: --set robot.speed_mps=0.4."),
+        typer.Option(
+            "--set", help="Override one parameter, dotted key: --set robot.speed_mps=0.4."
+        ),
     ] = None,
     artifacts: Annotated[
         Path, typer.Option("--artifacts", help="Root directory of every artifact.")
@@ -109,7 +111,9 @@ def generate_maps(
     ] = None,
     random: Annotated[
         int | None,
-        typer.Option("--random", min=0, help="Procedural layouts to add (params: maps.random_count)."),
+        typer.Option(
+            "--random", min=0, help="Procedural layouts to add (params: maps.random_count)."
+        ),
     ] = None,
 ) -> None:
     """Rasterise every scene into artifacts/maps/maps.parquet and PNG previews."""

@@ -12,13 +12,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon, Rectangle  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon, Rectangle
 
-from namo_cli.artifacts import atomic_path  # noqa: E402
-from namo_cli.scenes.raster import SceneGrid  # noqa: E402
-from namo_cli.scenes.scene import Rect, Scene  # noqa: E402
+from namo_cli.artifacts import atomic_path
+from namo_cli.scenes.raster import SceneGrid
+from namo_cli.scenes.scene import Rect, Scene
 
 STATIC_COLOUR = "black"
 BOX_COLOUR = "tab:green"
@@ -100,7 +100,9 @@ def save_map_preview(
     fig, ax = plt.subplots(figsize=(6.0, max(2.5, 6.0 * aspect) + 0.6), dpi=110)
     draw_scene(ax, scene, grid)
     if path_xy_m is not None and len(path_xy_m):
-        ax.plot(path_xy_m[:, 0], path_xy_m[:, 1], "--", color=PATH_COLOUR, lw=1.2, label="shortest path")
+        ax.plot(
+            path_xy_m[:, 0], path_xy_m[:, 1], "--", color=PATH_COLOUR, lw=1.2, label="shortest path"
+        )
     ax.set_title(f"{scene.name} ({scene.kind})", fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=4, fontsize=7, frameon=False)
     fig.tight_layout()

@@ -11,6 +11,7 @@ Later stages add their own section here; a stage reads only its sections.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import types
 import typing
 from dataclasses import dataclass, field
@@ -88,7 +89,7 @@ class SocialParams:
             raise ParamsError(
                 "social.f_conv_allowance_m and social.f_conv_cost must have the same length >= 2"
             )
-        if any(b <= a_ for a_, b in zip(a, a[1:], strict=False)):
+        if any(b <= a_ for a_, b in itertools.pairwise(a)):
             raise ParamsError("social.f_conv_allowance_m must be strictly increasing")
         if any(not 0.0 <= v <= 1.0 for v in c):
             raise ParamsError("social.f_conv_cost values must lie in [0, 1]")

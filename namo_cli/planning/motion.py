@@ -1,0 +1,330 @@
+"""Pull paths: motion planning for the robot with the box attached (paper III-D).
+
+Once loaded, robot and box move as one rigid body: the box is held at a fixed offset
+from the robot's centre and turns with the robot's yaw. A pull path is planned for that
+compound footprint on a lattice of ``(heading, row, col)`` states around the box:
+
+* translations to the 8 neighbouring cells (cost: the step length),
+* rotations by one heading step about the robot's centre (cost: the arc the box centre
+  travels), checked also at the half step so the swept area is covered;
+* the configuration-space obstacle of each heading is one FFT correlation of the
+  obstacle grid with the compound's footprint.
+
+The goal is the box centre at the stock pose with the box's footprint as proposed, i.e.
+the box turned by a multiple of its symmetry angle (90 degrees for a square box, 180
+otherwise). The planner works in a local window around the box so a plan costs tens of
+milliseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from scipy.signal import fftconvolve
+
+from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
+
+
+@dataclass(frozen=True)
+class PullPlan:
+    """A pull path.
+
+    Attributes:
+        robot_poses: ``(N, 3)`` robot ``(x [m], y [m], yaw [rad])`` from the grasp pose to
+            the drop-off pose; yaw is the robot's absolute yaw.
+        box_poses: ``(N, 3)`` box ``(x, y, yaw)`` along the path.
+        length_m: Distance the robot's centre travels [m].
+    """
+
+    robot_poses: np.ndarray
+    box_poses: np.ndarray
+    length_m: float
+
+
+def compound_kernel(
+    offset_xy_m: tuple[float, float],
+    box_size_m: tuple[float, float],
+    box_yaw_rad: float,
+    robot_radius_m: float,
+    resolution_m: float,
+) -> np.ndarray:
+    """Footprint of robot disc + box, centred on the robot: ``(K, K) bool``, K odd.
+
+    Args:
+        offset_xy_m: Box centre minus robot centre, in the world frame [m].
+        box_size_m: Box sides ``(along its x, along its y)`` [m].
+        box_yaw_rad: Box yaw in the world frame [rad].
+        robot_radius_m: Robot disc radius [m].
+        resolution_m: Cell side [m/px].
+    """
+    reach = math.hypot(*offset_xy_m) + math.hypot(*box_size_m) / 2.0
+    half = int(math.ceil(max(reach, robot_radius_m) / resolution_m)) + 1
+    k = 2 * half + 1
+    spec = GridSpec(
+        (k, k), resolution_m, -(half + 0.5) * resolution_m, -(half + 0.5) * resolution_m
+    )
+    xs, ys = spec.cell_centres()
+    disc = xs**2 + ys**2 <= robot_radius_m**2
+    box = rasterize_rectangle(spec, offset_xy_m, box_size_m, box_yaw_rad)
+    return disc | box
+
+
+def _cspace(obstacles: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """Cells where the kernel, centred there, overlaps an obstacle."""
+    hits = fftconvolve(obstacles.astype(np.float32), kernel[::-1, ::-1].astype(np.float32), "same")
+    return hits > 0.5
+
+
+@numba.njit(cache=True)
+def _lattice_astar(free, start, goals, rot_cost, sweep_free):
+    n_head, h, w = free.shape
+    n = n_head * h * w
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    closed = np.zeros(n, dtype=np.bool_)
+    cap = 12 * n + 1
+    keys = np.empty(cap)
+    vals = np.empty(cap, dtype=np.int64)
+    sqrt2 = math.sqrt(2.0)
+    is_goal = np.zeros(n, dtype=np.bool_)
+    for i in range(goals.shape[0]):
+        is_goal[goals[i]] = True
+    goal_rc = np.empty((goals.shape[0], 2), dtype=np.int64)
+    for i in range(goals.shape[0]):
+        rem = goals[i] % (h * w)
+        goal_rc[i, 0] = rem // w
+        goal_rc[i, 1] = rem % w
+    g[start] = 0.0
+    size = 1
+    keys[0] = 0.0
+    vals[0] = start
+    found = -1
+    while size > 0:
+        # pop
+        node = vals[0]
+        size -= 1
+        keys[0] = keys[size]
+        vals[0] = vals[size]
+        i = 0
+        while True:
+            left = 2 * i + 1
+            if left >= size:
+                break
+            child = left
+            if left + 1 < size and keys[left + 1] < keys[left]:
+                child = left + 1
+            if keys[i] <= keys[child]:
+                break
+            keys[child], keys[i] = keys[i], keys[child]
+            vals[child], vals[i] = vals[i], vals[child]
+            i = child
+        if closed[node]:
+            continue
+        if is_goal[node]:
+            found = node
+            break
+        closed[node] = True
+        k = node // (h * w)
+        rem = node - k * h * w
+        r = rem // w
+        c = rem - r * w
+        for m in range(10):
+            nk = k
+            nr = r
+            nc = c
+            if m < 8:
+                dr = (1, -1, 0, 0, 1, 1, -1, -1)[m]
+                dc = (0, 0, 1, -1, 1, -1, 1, -1)[m]
+                nr = r + dr
+                nc = c + dc
+                if nr < 0 or nr >= h or nc < 0 or nc >= w or not free[k, nr, nc]:
+                    continue
+                if m >= 4 and (not free[k, r + dr, c] or not free[k, r, c + dc]):
+                    continue
+                step = sqrt2 if m >= 4 else 1.0
+            else:
+                if m == 8:
+                    nk = (k + 1) % n_head
+                    if not sweep_free[k, r, c]:
+                        continue
+                else:
+                    nk = (k - 1 + n_head) % n_head
+                    if not sweep_free[nk, r, c]:
+                        continue
+                if not free[nk, r, c]:
+                    continue
+                step = rot_cost
+            nb = nk * h * w + nr * w + nc
+            if closed[nb]:
+                continue
+            cand = g[node] + step
+            if cand < g[nb]:
+                g[nb] = cand
+                parent[nb] = node
+                best = np.inf
+                for q in range(goal_rc.shape[0]):
+                    ar = abs(nr - goal_rc[q, 0])
+                    ac = abs(nc - goal_rc[q, 1])
+                    hq = max(ar, ac) + (sqrt2 - 1.0) * min(ar, ac)
+                    best = min(best, hq)
+                # push
+                j = size
+                keys[j] = cand + best
+                vals[j] = nb
+                size += 1
+                while j > 0:
+                    p = (j - 1) >> 1
+                    if keys[p] <= keys[j]:
+                        break
+                    keys[p], keys[j] = keys[j], keys[p]
+                    vals[p], vals[j] = vals[j], vals[p]
+                    j = p
+    return found, parent, g
+
+
+def plan_pull(
+    obstacles: np.ndarray,
+    spec: GridSpec,
+    robot_xy_m: tuple[float, float],
+    robot_yaw_rad: float,
+    box_pose: tuple[float, float, float],
+    box_size_m: tuple[float, float],
+    stock_xy_m: tuple[float, float],
+    robot_radius_m: float,
+    n_headings: int = 16,
+    window_m: float = 6.0,
+) -> PullPlan | None:
+    """Plan the pull of an attached box to its stock pose.
+
+    Args:
+        obstacles: ``(H, W) bool`` known obstacles (static map and other known boxes, not
+            the pulled box).
+        spec: The grid of ``obstacles``.
+        robot_xy_m: Robot centre at the grasp pose [m].
+        robot_yaw_rad: Robot yaw at the grasp [rad].
+        box_pose: Box ``(x [m], y [m], yaw [rad])`` at the grasp.
+        box_size_m: Box sides [m].
+        stock_xy_m: Where the box centre must end [m] (the stock pose; its yaw may be the
+            initial one turned by a symmetry angle of the box).
+        robot_radius_m: Robot disc radius [m].
+        n_headings: Headings of the lattice over a full turn (a multiple of 4).
+        window_m: Side of the local planning window around box and stock pose [m].
+
+    Returns:
+        The plan, or ``None`` when no collision-free pull exists in the window.
+    """
+    if n_headings % 4:
+        raise ValueError("n_headings must be a multiple of 4")
+    res = spec.resolution_m
+    size_px = int(round(window_m / res)) | 1
+    mid_x = (box_pose[0] + stock_xy_m[0]) / 2.0
+    mid_y = (box_pose[1] + stock_xy_m[1]) / 2.0
+    centre_rc = spec.world_to_cell(mid_x, mid_y)
+    local = crop_window(obstacles, centre_rc, size_px, True)
+    top, left = centre_rc[0] - size_px // 2, centre_rc[1] - size_px // 2
+    lspec = GridSpec(
+        (size_px, size_px),
+        res,
+        spec.origin_x_m + left * res,
+        spec.origin_y_m + top * res,
+    )
+    offset = np.array([box_pose[0] - robot_xy_m[0], box_pose[1] - robot_xy_m[1]])
+    # Twice as many footprints as headings: the odd ones check the swept half steps.
+    n_fine = 2 * n_headings
+    free_fine = np.empty((n_fine, size_px, size_px), dtype=np.bool_)
+    for q in range(n_fine):
+        theta = 2.0 * math.pi * q / n_fine
+        c, s = math.cos(theta), math.sin(theta)
+        rotated = (c * offset[0] - s * offset[1], s * offset[0] + c * offset[1])
+        kernel = compound_kernel(rotated, box_size_m, box_pose[2] + theta, robot_radius_m, res)
+        free_fine[q] = ~_cspace(local, kernel)
+    free = np.ascontiguousarray(free_fine[0::2])
+    sweep_free = np.ascontiguousarray(free_fine[1::2])  # between heading k and k+1
+
+    sr, sc = lspec.world_to_cell(*robot_xy_m)
+    if not lspec.contains(sr, sc):
+        return None
+    # The grasp pose touches the box and may graze the discretised c-space: allow it.
+    free[0, sr, sc] = True
+    square = abs(box_size_m[0] - box_size_m[1]) < 2 * res
+    sym = n_headings // 4 if square else n_headings // 2
+    goals = []
+    for k in range(0, n_headings, sym):
+        theta = 2.0 * math.pi * k / n_headings
+        c, s = math.cos(theta), math.sin(theta)
+        gx = stock_xy_m[0] - (c * offset[0] - s * offset[1])
+        gy = stock_xy_m[1] - (s * offset[0] + c * offset[1])
+        gr, gc = lspec.world_to_cell(gx, gy)
+        if lspec.contains(gr, gc) and free[k, gr, gc]:
+            goals.append(k * size_px * size_px + gr * size_px + gc)
+    if not goals:
+        return None
+    rot_cost = max(float(np.hypot(*offset)) * 2.0 * math.pi / n_headings / res, 0.5)
+    start = sr * size_px + sc
+    found, parent, _cost = _lattice_astar(
+        free, start, np.asarray(goals, dtype=np.int64), rot_cost, sweep_free
+    )
+    if found < 0:
+        return None
+    states = [found]
+    while states[-1] != start:
+        states.append(int(parent[states[-1]]))
+    states.reverse()
+    st = np.asarray(states, dtype=np.int64)
+    plane = size_px * size_px
+    k = st // plane
+    rows = (st % plane) // size_px
+    cols = st % size_px
+    xy = lspec.cells_to_world(np.stack([rows, cols], axis=1))
+    theta = 2.0 * math.pi * k / n_headings
+    # Exact endpoints: start where the robot is, end with the box exactly on the stock pose.
+    xy[0] = robot_xy_m
+    c, s = np.cos(theta), np.sin(theta)
+    box_x = xy[:, 0] + c * offset[0] - s * offset[1]
+    box_y = xy[:, 1] + s * offset[0] + c * offset[1]
+    shift = np.array(stock_xy_m) - np.array([box_x[-1], box_y[-1]])
+    xy[-1] += shift
+    box_x[-1], box_y[-1] = stock_xy_m
+    robot_poses = np.column_stack([xy, robot_yaw_rad + theta])
+    box_poses = np.column_stack([box_x, box_y, box_pose[2] + theta])
+    length = float(np.hypot(*np.diff(xy, axis=0).T).sum())
+    return PullPlan(robot_poses=robot_poses, box_poses=box_poses, length_m=length)
+
+
+def grasp_pose(
+    box_pose: tuple[float, float, float],
+    box_size_m: tuple[float, float],
+    robot_xy_m: tuple[float, float],
+    robot_radius_m: float,
+    standoff_m: float,
+) -> tuple[float, float, float]:
+    """Where the robot stands to load a box: before the face that faces the robot.
+
+    Args:
+        box_pose: Box ``(x, y, yaw)`` [m, m, rad].
+        box_size_m: Box sides ``(along its x, along its y)`` [m].
+        robot_xy_m: The robot's current position [m] (it picks the face toward it).
+        robot_radius_m: Robot disc radius [m].
+        standoff_m: Gap between the robot disc and the face [m].
+
+    Returns:
+        Robot ``(x, y, yaw)``, yaw pointing at the box.
+    """
+    bx, by, yaw = box_pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = robot_xy_m[0] - bx, robot_xy_m[1] - by
+    local_x, local_y = c * dx + s * dy, -s * dx + c * dy
+    # The face whose outward normal best points at the robot, in box-size-normalised terms.
+    if abs(local_x) / box_size_m[0] >= abs(local_y) / box_size_m[1]:
+        normal_local = (math.copysign(1.0, local_x), 0.0)
+        half = box_size_m[0] / 2.0
+    else:
+        normal_local = (0.0, math.copysign(1.0, local_y))
+        half = box_size_m[1] / 2.0
+    nx = c * normal_local[0] - s * normal_local[1]
+    ny = s * normal_local[0] + c * normal_local[1]
+    dist = half + robot_radius_m + standoff_m
+    return (bx + nx * dist, by + ny * dist, math.atan2(-ny, -nx))
