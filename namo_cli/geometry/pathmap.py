@@ -10,6 +10,7 @@ costs little.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -48,7 +49,7 @@ def dilated_path(spec: GridSpec, path_cells: np.ndarray, radius_m: float) -> np.
         return out
     win_h, win_w = r_hi - r_lo + 1, c_hi - c_lo + 1
     on_path = np.zeros((win_h, win_w), dtype=bool)
-    segments = [(cells[0], cells[0])] if len(cells) == 1 else zip(cells[:-1], cells[1:])
+    segments = [(cells[0], cells[0])] if len(cells) == 1 else itertools.pairwise(cells)
     for a, b in segments:
         rr, cc = line(int(a[0]), int(a[1]), int(b[0]), int(b[1]))
         rr, cc = rr - r_lo, cc - c_lo

@@ -1,0 +1,97 @@
+"""What the robot knows: the static map plus the movable boxes it has detected.
+
+Movable boxes are not in the robot's map until a lidar ray hits them within the
+detection range (DESIGN.md section 3); after that they are obstacles for every plan,
+at the pose the robot estimates (exact in the simple tier).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from namo_cli.geometry.astar import GridPath, shortest_path
+from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
+from namo_cli.geometry.inflate import distance_to_obstacles_m
+from namo_cli.scenes.raster import nearest_free_cell
+
+
+@dataclass(frozen=True)
+class KnownBox:
+    """A detected movable box: pose ``(x [m], y [m], yaw [rad])`` and sides [m]."""
+
+    name: str
+    pose: tuple[float, float, float]
+    size_m: tuple[float, float]
+
+
+@dataclass
+class Belief:
+    """The robot's map.
+
+    Attributes:
+        spec: The grid.
+        static: ``(H, W) bool`` static obstacles.
+        robot_radius_m: Inflation radius [m].
+        boxes: Detected boxes by name.
+    """
+
+    spec: GridSpec
+    static: np.ndarray
+    robot_radius_m: float
+    boxes: dict[str, KnownBox] = field(default_factory=dict)
+
+    def box_mask(self, name: str) -> np.ndarray:
+        """``(H, W) bool`` footprint of a known box."""
+        b = self.boxes[name]
+        return rasterize_rectangle(self.spec, b.pose[:2], b.size_m, b.pose[2])
+
+    def obstacles(self, exclude: tuple[str, ...] = ()) -> np.ndarray:
+        """``(H, W) bool`` static map plus known boxes, except ``exclude``."""
+        occ = self.static.copy()
+        for name in self.boxes:
+            if name not in exclude:
+                occ |= self.box_mask(name)
+        return occ
+
+    def free(self, exclude: tuple[str, ...] = ()) -> np.ndarray:
+        """``(H, W) bool`` where the robot's centre may be (obstacles inflated)."""
+        dist = distance_to_obstacles_m(self.obstacles(exclude), self.spec.resolution_m)
+        return dist > self.robot_radius_m
+
+    def plan(
+        self,
+        start_xy_m: tuple[float, float],
+        goal_xy_m: tuple[float, float],
+        exclude: tuple[str, ...] = (),
+    ) -> GridPath | None:
+        """Shortest path on the inflated known map (A*), or ``None``.
+
+        A start that grazes an inflated obstacle (the robot stands right beside a box it
+        just released) snaps to the nearest free cell.
+        """
+        free = self.free(exclude)
+        start = nearest_free_cell(free, self.spec, *start_xy_m)
+        goal_rc = self.spec.world_to_cell(*goal_xy_m)
+        if start is None or not self.spec.contains(*goal_rc) or not free[goal_rc]:
+            return None
+        return shortest_path(free, start, goal_rc, self.spec.resolution_m)
+
+    def path_blocked_by(self, name: str, path_cells: np.ndarray) -> bool:
+        """Whether the robot, following ``path_cells``, would touch box ``name``."""
+        if len(path_cells) == 0:
+            return False
+        b = self.boxes[name]
+        xy = self.spec.cells_to_world(path_cells)
+        return bool((distance_to_box_m(xy, b) <= self.robot_radius_m).any())
+
+
+def distance_to_box_m(points_xy_m: np.ndarray, box: KnownBox) -> np.ndarray:
+    """Euclidean distance [m] from ``(N, 2)`` points to a box's rectangle (0 inside)."""
+    c, s = np.cos(box.pose[2]), np.sin(box.pose[2])
+    dx = points_xy_m[:, 0] - box.pose[0]
+    dy = points_xy_m[:, 1] - box.pose[1]
+    local_x = np.abs(c * dx + s * dy) - box.size_m[0] / 2.0
+    local_y = np.abs(-s * dx + c * dy) - box.size_m[1] / 2.0
+    return np.hypot(np.maximum(local_x, 0.0), np.maximum(local_y, 0.0))
