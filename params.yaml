@@ -38,6 +38,16 @@ sim:                          # pybullet, DIRECT, fixed step
   lookahead_m: 0.3
   episode_budget_s: 300.0
 
+stock:                        # stock-region proposal (III-B)
+  window_px: 80               # local maps 80 x 80 px = 2 x 2 m
+  step_px: 2                  # one action moves the candidate 2 px
+  max_steps: 30               # N
+  proposer: search            # what the strategies use: search | sampling | rl
+  social: true                # w scost
+  search_window_px: 120       # the baselines' window: the RL policy's reach (30 x 2 px) around the box
+  social_weight_m: 1.0
+  sampling_n: 50
+
 maps:                         # stage generate-maps
   random_count: 0             # procedural layouts beside the paper's 15 scenes
   procedural:

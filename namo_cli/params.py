@@ -122,6 +122,28 @@ class SimParams:
 
 
 @dataclass(frozen=True)
+class StockParams:
+    """Stock-region proposal (III-B), shared by every proposer and the strategies."""
+
+    window_px: int = _p(80, "side of the local maps M_path, M_enve, M_visi [px] (80 = 2 m)", ge=16)
+    step_px: int = _p(2, "one action moves the candidate this far [px] (2 in the paper)", ge=1)
+    max_steps: int = _p(30, "N: at most this many policy steps per proposal", ge=1)
+    proposer: Literal["search", "sampling", "rl"] = _p(
+        "search", "proposer the strategies use: search, sampling or rl (needs train-stock)"
+    )
+    social: bool = _p(True, "propose with the social cost (w scost) or without (w/o scost)")
+    search_window_px: int = _p(
+        120, "side of the window the search and sampling baselines cover [px]", ge=16
+    )
+    social_weight_m: float = _p(
+        1.0,
+        "search/sampling w scost: metres of displacement one unit of social cost is worth",
+        ge=0,
+    )
+    sampling_n: int = _p(50, "candidate poses the sampling baseline draws", ge=1)
+
+
+@dataclass(frozen=True)
 class ProceduralParams:
     """The seeded generator of random indoor layouts (rooms, corridors, doors)."""
 
@@ -162,6 +184,7 @@ class Params:
     social: SocialParams = field(default_factory=SocialParams)
     maps: MapsParams = field(default_factory=MapsParams)
     sim: SimParams = field(default_factory=SimParams)
+    stock: StockParams = field(default_factory=StockParams)
 
     def section(self, name: str) -> Any:
         """A section by name, e.g. ``params.section("robot")``."""
