@@ -33,13 +33,18 @@ class Belief:
     Attributes:
         spec: The grid.
         static: ``(H, W) bool`` static obstacles.
-        robot_radius_m: Inflation radius [m].
+        robot_radius_m: Robot radius [m].
+        margin_m: Clearance kept beyond the radius when planning [m]: the planner's
+            cell-centre test and the follower's tracking error then never bring the
+            disc into contact, and "does this box block my path" (exact geometry, the
+            bare radius) agrees with the planner.
         boxes: Detected boxes by name.
     """
 
     spec: GridSpec
     static: np.ndarray
     robot_radius_m: float
+    margin_m: float = 0.03
     boxes: dict[str, KnownBox] = field(default_factory=dict)
 
     def box_mask(self, name: str) -> np.ndarray:
@@ -58,7 +63,7 @@ class Belief:
     def free(self, exclude: tuple[str, ...] = ()) -> np.ndarray:
         """``(H, W) bool`` where the robot's centre may be (obstacles inflated)."""
         dist = distance_to_obstacles_m(self.obstacles(exclude), self.spec.resolution_m)
-        return dist > self.robot_radius_m
+        return dist > self.robot_radius_m + self.margin_m
 
     def plan(
         self,

@@ -114,7 +114,11 @@ def stock_situation(detection: Detection, ctx: StrategyContext) -> StockSituatio
     return StockSituation(
         spec=spec,
         visible=detection.visible,
-        path_dilated=dilated_path(spec, detection.path.cells, ctx.robot_radius_m),
+        # The planner's clearance, not the bare radius: a stock pose that leaves exactly
+        # the robot's width would make the planner detour round it.
+        path_dilated=dilated_path(
+            spec, detection.path.cells, ctx.robot_radius_m + ctx.belief.margin_m
+        ),
         box_pose=detection.box.pose,
         box_size_m=detection.box.size_m,
         social_cost=ctx.social_cost,
@@ -148,9 +152,7 @@ class RemovalStrategy:
         stock = propose_stock(detection, ctx)
         if stock is not None:
             return Decision("remove", "priority removal", stock=stock)
-        return _bypass_decision(
-            plan_detour(detection, ctx), ctx.speed_mps, "no stock region found"
-        )
+        return _bypass_decision(plan_detour(detection, ctx), ctx.speed_mps, "no stock region found")
 
 
 #: The strategies built so far, by name.

@@ -12,15 +12,22 @@ are compiled away), and solved by a classical planner:
 - ``"tarski-bfs"``: a breadth-first search over the same ground operators, written here.
 
 Both return a shortest plan and expand operators in grounding order, so they give the same
-plan; the tests hold them to that. Per plan (one box, this machine) both take a few
-milliseconds, nearly all of it tarski parsing the domain and problem text; LAPKT's search
-itself is ~0.2 ms. The domain is parsed on every call: tarski's language cannot be copied
-(``FirstOrderLanguage.__deepcopy__`` returns itself), so a parsed domain cannot be reused.
+plan; the tests hold them to that. Time per plan (median of 50 calls, this 2-core machine
+shared with other jobs): one box ~8 ms with LAPKT, ~7 ms with the Python search; two boxes
+and a resume pose ~10 ms and ~9 ms. Of that, 6-7 ms is tarski's ANTLR parser reading the
+domain and problem text; the LAPKT call (building the engine, searching, temporary
+directory, output redirection) takes 0.5-1 ms and the Python search 0.02-0.3 ms. The
+domain is parsed on every call because a parsed tarski language can be neither copied
+(``FirstOrderLanguage.__deepcopy__`` returns itself) nor pickled, so it cannot be reused.
 
 The LAPKT engine prints its progress from C++; file descriptor 1 is pointed at a file in the
 temporary directory for the duration of the call. That is process-wide: do not plan from
 two threads at once. (LAPKT's ``BFWS`` would also write ``execution.details`` into the
 working directory, one more reason to use BRFS, which writes nothing outside its paths.)
+LAPKT 0.2.1 also never frees its ground problem (``~STRIPS_Interface`` does not delete it):
+each call leaks ~35 KB (one box) to ~130 KB (two boxes), measured. Harmless for the plans
+of an episode or a cost-collection run; for loops of many thousands of plans use
+``"tarski-bfs"``, which gives the same plans.
 
 Licences, from the wheels' METADATA: tarski 0.9.1 is Apache-2.0; lapkt 0.2.1 is MIT (also
 stated in the header of ``lapkt/load_planner.py``). Both fit this MIT project; pyperplan
@@ -36,7 +43,7 @@ import sys
 import tempfile
 import time
 from collections import deque
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,11 +54,20 @@ from tarski.io import FstripsReader
 from tarski.syntax import Atom, CompoundFormula, Connective, Tautology, Variable
 
 PlannerName = Literal["lapkt-brfs", "tarski-bfs"]
-DEFAULT_PLANNER: PlannerName = "lapkt-brfs"
+
+
+def _lapkt_available() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("lapkt") is not None
+
+
+#: LAPKT when installed (``pip install 'namo[lapkt]'``: wheels exist for Linux x86_64 with
+#: glibc >= 2.35 and Windows), else the breadth-first search here; both give the same plans.
+DEFAULT_PLANNER: PlannerName = "lapkt-brfs" if _lapkt_available() else "tarski-bfs"
 ActionName = Literal["nav", "load", "unload"]
 PoseRole = Literal["start", "grasp", "drop", "resume", "place", "stock"]
 
-_ROBOT_ROLES = ("start", "grasp", "drop", "resume")
 _MAX_BFS_STATES = 1_000_000
 
 
@@ -387,7 +403,7 @@ def _bits(indices: Iterable[int]) -> int:
     return mask
 
 
-def _goal_test(task: _GroundTask):
+def _goal_test(task: _GroundTask) -> Callable[[int], bool]:
     pos, neg = _bits(task.goal_pos), _bits(task.goal_neg)
     return lambda state: state & pos == pos and not state & neg
 
@@ -497,7 +513,7 @@ def _search_lapkt(task: _GroundTask) -> list[int] | None:
             engine.solve()
         plan_file = work / "plan.ipc"
         lines = plan_file.read_text().split("\n") if plan_file.exists() else []
-    names = [line.strip().lower() for line in lines if line.strip() and not line.startswith(";")]
+    names = [line.strip() for line in lines if line.strip() and not line.startswith(";")]
     if not names:
         return None
     unknown = [n for n in names if n not in by_name]
@@ -512,7 +528,8 @@ def _solve(
     if planner not in get_args(PlannerName):
         raise ValueError(f"unknown planner {planner!r}; choose one of {get_args(PlannerName)}")
     reader = FstripsReader(raise_on_error=True, theories=None)
-    reader.parse_domain_string((domain or domain_path()).read_text())
+    # comments cost lexing time (~1.5 ms of ~6 for the shipped, commented domain)
+    reader.parse_domain_string(re.sub(r";[^\n]*", "", (domain or domain_path()).read_text()))
     task = _ground(reader.parse_instance_string(problem_text))
     plan = _search_lapkt(task) if planner == "lapkt-brfs" else _search_bfs(task)
     if plan is not None:
@@ -549,10 +566,9 @@ def _decode(task: _GroundTask, plan: Sequence[int], naming: _Naming) -> tuple[Pl
             src, dst = (naming.poses[a] for a in op.args)
             steps.append(PlanStep("nav", carried, src, dst))
             continue
-        box, box_pose, robot_pose = (
-            naming.boxes[op.args[0]],
-            *(naming.poses[a] for a in op.args[1:]),
-        )
+        # load and unload take (?b box, ?l where the box is / goes, ?p where the robot stands)
+        box = naming.boxes[op.args[0]]
+        box_pose, robot_pose = naming.poses[op.args[1]], naming.poses[op.args[2]]
         carried = box if op.schema == "load" else None
         steps.append(PlanStep(op.schema, box, None, robot_pose, box_pose))
     return tuple(steps)

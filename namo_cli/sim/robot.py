@@ -240,9 +240,7 @@ class HolonomicRobot:
         if self._holding is not None and self._grip_frame is not None:
             link_pos, link_orn = self._link_pose()
             pos, orn = pb.multiplyTransforms(link_pos, link_orn, *self._grip_frame)
-            pb.resetBasePositionAndOrientation(
-                self._holding, pos, orn, physicsClientId=self.client
-            )
+            pb.resetBasePositionAndOrientation(self._holding, pos, orn, physicsClientId=self.client)
             pb.resetBaseVelocity(
                 self._holding, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=self.client
             )

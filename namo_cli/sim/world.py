@@ -405,4 +405,3 @@ def occupied_rectangles(occupied: np.ndarray) -> list[tuple[int, int, int, int]]
         for run in runs:
             open_runs.setdefault(run, i)
     return sorted(done)
-

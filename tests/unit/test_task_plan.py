@@ -111,7 +111,7 @@ def test_a_handwritten_unsolvable_problem_raises_from_solve_pddl(planner: str) -
 
 
 def test_solve_pddl_refuses_disjunctive_goals() -> None:
-    problem = """(define (problem either) (:domain namo-interaction)
+    problem = """(define (problem disj) (:domain namo-interaction)
       (:objects start g - pose)
       (:init (at start) (hand-empty))
       (:goal (or (at g) (at start))))"""

@@ -1,0 +1,163 @@
+"""Interaction planning and execution: removing one box (paper III-D).
+
+The task planner (PDDL: ``nav``, ``load``, ``unload``) gives the action sequence; each
+action is then grounded and executed in the pybullet world:
+
+* ``nav`` to the grasp pose: A* on the known map, followed by the PID follower;
+* ``load``: the arm motion (simulated time), then the pull gripper's constraint;
+* ``nav`` while holding: the pull path of :mod:`namo_cli.planning.motion`, planned for
+  the robot-plus-box footprint, followed pose by pose;
+* ``unload``: release, then the arm motion.
+
+A removal that cannot be planned or executed comes back with ``success=False`` and
+its reason: the episode reports it, never hides it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from namo_cli.belief import Belief, KnownBox
+from namo_cli.params import Params
+from namo_cli.planning.motion import PullPlan, grasp_pose, plan_pull
+from namo_cli.planning.task import TaskPlan, TaskPlanningError, plan_removal
+from namo_cli.sim.follower import follow_path
+from namo_cli.sim.pose_follower import follow_pose_path
+from namo_cli.sim.world import World
+from namo_cli.timing import PlanningClock
+
+
+@dataclass
+class RemovalOutcome:
+    """How a removal went.
+
+    Attributes:
+        success: The box rests at (about) its stock pose and the hand is empty.
+        reason: ``ok`` or what failed (``grasp_unreachable``, ``no_pull_path``, ...).
+        box_final: The box's pose after the attempt ``(x, y, yaw)``.
+        execution_s: Simulated time the removal took [s].
+        planning_s: Wall-clock planning time of the removal [s].
+        actions: The executed actions with their simulated durations.
+        task_plan: The task plan's ground actions.
+    """
+
+    success: bool
+    reason: str
+    box_final: tuple[float, float, float]
+    execution_s: float = 0.0
+    planning_s: float = 0.0
+    actions: list[dict[str, float | str]] = field(default_factory=list)
+    task_plan: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class RemovalPlan:
+    """A removal, planned: grasp pose, the nav path to it, the pull path, the task plan."""
+
+    grasp: tuple[float, float, float]
+    nav_xy: np.ndarray
+    pull: PullPlan
+    task: TaskPlan
+
+
+def plan_box_removal(
+    belief: Belief,
+    box: KnownBox,
+    robot_xy_m: tuple[float, float],
+    robot_yaw_rad: float,
+    stock_xy_m: tuple[float, float],
+    params: Params,
+    clock: PlanningClock,
+) -> RemovalPlan | str:
+    """Plan a removal; return the plan, or the reason none exists.
+
+    Planning time goes to ``clock`` (``task_plan`` and ``motion_plan``).
+    """
+    grasp = grasp_pose(
+        box.pose, box.size_m, robot_xy_m, params.robot.radius_m, params.sim.grasp_standoff_m
+    )
+    with clock.measure("motion_plan"):
+        nav = belief.plan(robot_xy_m, grasp[:2])
+        pull = None
+        if nav is not None:
+            pull = plan_pull(
+                belief.obstacles(exclude=(box.name,)),
+                belief.spec,
+                grasp[:2],
+                robot_yaw_rad,
+                box.pose,
+                box.size_m,
+                stock_xy_m,
+                params.robot.radius_m,
+            )
+    with clock.measure("task_plan"):
+        try:
+            task = plan_removal(
+                [box.name],
+                no_grasp=[box.name] if nav is None else [],
+                no_stock=[box.name] if pull is None else [],
+            )
+        except TaskPlanningError:
+            return "grasp_unreachable" if nav is None else "no_pull_path"
+    assert nav is not None and pull is not None
+    nav_xy = belief.spec.cells_to_world(nav.cells)
+    nav_xy[-1] = grasp[:2]
+    return RemovalPlan(grasp=grasp, nav_xy=nav_xy, pull=pull, task=task)
+
+
+def execute_removal(
+    world: World,
+    box: KnownBox,
+    plan: RemovalPlan,
+    params: Params,
+    budget_s: float,
+    on_step: Callable[[World], None] | None = None,
+) -> RemovalOutcome:
+    """Execute a planned removal in the world, step by step of the task plan."""
+    robot = world.robot
+    assert robot is not None
+    t0 = world.time_s
+    actions: list[dict[str, float | str]] = []
+    lever = math.hypot(box.pose[0] - plan.grasp[0], box.pose[1] - plan.grasp[1])
+
+    def fail(reason: str) -> RemovalOutcome:
+        if robot.holding is not None:
+            robot.release()
+        return RemovalOutcome(
+            False, reason, world.box_pose(box.name), world.time_s - t0, 0.0, actions, plan.task.pddl
+        )
+
+    for step in plan.task.steps:
+        start = world.time_s
+        left = budget_s - (world.time_s - t0)
+        if step.name == "nav" and step.box is None:
+            result = follow_path(world, robot, plan.nav_xy, params.robot, params.sim, budget_s=left)
+            if not result.reached:
+                return fail(f"nav_to_grasp_{result.reason}")
+        elif step.name == "load":
+            robot.arm_motion(world)
+            robot.attach(world.box_ids[box.name])
+        elif step.name == "nav":
+            result = follow_pose_path(
+                world,
+                robot,
+                plan.pull.robot_poses,
+                lever,
+                params.robot,
+                params.sim,
+                budget_s=left,
+                on_step=on_step,
+            )
+            if not result.reached:
+                return fail(f"pull_{result.reason}")
+        elif step.name == "unload":
+            robot.release()
+            robot.arm_motion(world)
+        actions.append({"action": step.name, "duration_s": world.time_s - start})
+    return RemovalOutcome(
+        True, "ok", world.box_pose(box.name), world.time_s - t0, 0.0, actions, plan.task.pddl
+    )
