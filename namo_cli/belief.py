@@ -7,6 +7,7 @@ at the pose the robot estimates (exact in the simple tier).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,6 +40,10 @@ class Belief:
             disc into contact, and "does this box block my path" (exact geometry, the
             bare radius) agrees with the planner.
         boxes: Detected boxes by name.
+        avoid: Boxes the planner treats as obstacles: those the robot has decided about
+            (bypassed, or put in a stock region). A box detected but not decided about
+            stays out of the plan (the paper: the robot resumes its path and decides when
+            a box blocks it).
     """
 
     spec: GridSpec
@@ -46,37 +51,49 @@ class Belief:
     robot_radius_m: float
     margin_m: float = 0.03
     boxes: dict[str, KnownBox] = field(default_factory=dict)
+    avoid: set[str] = field(default_factory=set)
 
     def box_mask(self, name: str) -> np.ndarray:
         """``(H, W) bool`` footprint of a known box."""
         b = self.boxes[name]
         return rasterize_rectangle(self.spec, b.pose[:2], b.size_m, b.pose[2])
 
-    def obstacles(self, exclude: tuple[str, ...] = ()) -> np.ndarray:
-        """``(H, W) bool`` static map plus known boxes, except ``exclude``."""
+    def all_except(self, *names: str) -> set[str]:
+        """Every known box but ``names``: what is physically in the way of a motion."""
+        return set(self.boxes) - set(names)
+
+    def undecided(self) -> list[str]:
+        """Known boxes not yet decided about, in detection order."""
+        return [n for n in self.boxes if n not in self.avoid]
+
+    def obstacles(self, boxes: Iterable[str] | None = None) -> np.ndarray:
+        """``(H, W) bool``: the static map plus ``boxes`` (every known box when None)."""
         occ = self.static.copy()
-        for name in self.boxes:
-            if name not in exclude:
-                occ |= self.box_mask(name)
+        for name in self.boxes if boxes is None else boxes:
+            occ |= self.box_mask(name)
         return occ
 
-    def free(self, exclude: tuple[str, ...] = ()) -> np.ndarray:
-        """``(H, W) bool`` where the robot's centre may be (obstacles inflated)."""
-        dist = distance_to_obstacles_m(self.obstacles(exclude), self.spec.resolution_m)
+    def free(self, boxes: Iterable[str] | None = None) -> np.ndarray:
+        """``(H, W) bool`` where the robot's centre may be (obstacles inflated by
+        radius + margin)."""
+        dist = distance_to_obstacles_m(self.obstacles(boxes), self.spec.resolution_m)
         return dist > self.robot_radius_m + self.margin_m
 
     def plan(
         self,
         start_xy_m: tuple[float, float],
         goal_xy_m: tuple[float, float],
-        exclude: tuple[str, ...] = (),
+        boxes: Iterable[str] | None = None,
     ) -> GridPath | None:
-        """Shortest path on the inflated known map (A*), or ``None``.
+        """Shortest path (A*) on the static map plus ``boxes`` inflated, or ``None``.
 
-        A start that grazes an inflated obstacle (the robot stands right beside a box it
-        just released) snaps to the nearest free cell.
+        Args:
+            start_xy_m: Start [m]; one that grazes an inflated obstacle (the robot
+                stands right beside a box it just released) snaps to the nearest free cell.
+            goal_xy_m: Goal [m].
+            boxes: Boxes that are obstacles; the decided ones (:attr:`avoid`) when None.
         """
-        free = self.free(exclude)
+        free = self.free(self.avoid if boxes is None else boxes)
         start = nearest_free_cell(free, self.spec, *start_xy_m)
         goal_rc = self.spec.world_to_cell(*goal_xy_m)
         if start is None or not self.spec.contains(*goal_rc) or not free[goal_rc]:

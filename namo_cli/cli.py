@@ -163,9 +163,33 @@ def report() -> None:
 
 
 @app.command("run")
-def run_episode() -> None:
-    """Run one episode on one scene with one strategy, and draw it."""
-    _not_built("run", 3)
+def run_episode(
+    ctx: typer.Context,
+    scene: Annotated[str, typer.Option("--scene", help="Scene name (e.g. b) or scene file.")],
+    strategy: Annotated[
+        str, typer.Option("--strategy", help="bypass | removal (ours, oracle: issue #6).")
+    ] = "removal",
+    seed: Annotated[
+        int | None, typer.Option("--seed", help="Seed of the start/goal draw [default: 0].")
+    ] = None,
+    gui: Annotated[
+        bool, typer.Option("--gui", help="Watch in pybullet's GUI (needs a display).")
+    ] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the record as one JSON object.")
+    ] = False,
+) -> None:
+    """Run one episode on one scene with one strategy, and draw it (artifacts/runs/)."""
+    from stages import run_episode as stage
+
+    c = _context(ctx)
+    episode_seed = seed if seed is not None else (c.seed if c.seed is not None else 0)
+    record = _run_stage(ctx, stage.run, scene=scene, strategy=strategy, seed=episode_seed, gui=gui)
+    if as_json:
+        typer.echo(json.dumps(stage._json_safe(record), sort_keys=True))
+    else:
+        typer.echo(stage.summary_line(record))
+        typer.echo(f"picture: {record['picture']}")
 
 
 @app.command("repro")

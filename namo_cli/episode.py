@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
+from namo_cli.errors import SceneError
 from namo_cli.geometry.inflate import inflate
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.geometry.visibility import visibility_from_ranges
@@ -77,13 +78,21 @@ def episode_rng(scene_name: str, seed: int) -> np.random.Generator:
 
 
 def draw_start_goal(
-    scene: Scene, grid: SceneGrid, robot_radius_m: float, rng: np.random.Generator
+    scene: Scene, grid: SceneGrid, clearance_m: float, rng: np.random.Generator
 ) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Uniform start and goal cells in the regions, where the robot fits clear of every box."""
-    blocked = inflate(grid.static | grid.boxes_union, robot_radius_m, grid.spec.resolution_m)
+    """Uniform start and goal cells in the regions, ``clearance_m`` from walls and boxes.
+
+    Raises:
+        SceneError: A region has no such cell.
+    """
+    blocked = inflate(grid.static | grid.boxes_union, clearance_m, grid.spec.resolution_m)
     out = []
-    for region in (grid.start_region, grid.goal_region):
+    for label, region in (("start", grid.start_region), ("goal", grid.goal_region)):
         rows, cols = np.nonzero(region & ~blocked)
+        if rows.size == 0:
+            raise SceneError(
+                f"scene '{scene.name}': no {label} pose with {clearance_m} m clearance"
+            )
         k = int(rng.integers(rows.size))
         out.append(grid.spec.cell_to_world(int(rows[k]), int(cols[k])))
     return out[0], out[1]
@@ -132,11 +141,12 @@ def run_episode(
     spec = grid.spec
     if social_cost is None:
         social_cost = social_cost_map(grid.static, res, params.social)
-    start, goal = draw_start_goal(scene, grid, radius, episode_rng(scene.name, seed))
+    belief = Belief(spec, grid.static, radius)
+    clearance = radius + belief.margin_m
+    start, goal = draw_start_goal(scene, grid, clearance, episode_rng(scene.name, seed))
     record = EpisodeRecord(scene=scene.name, strategy=strategy.name, seed=seed)
     record.start_xy_m, record.goal_xy_m = start, goal
     record.boxes_initial = {b.name: [b.x_m, b.y_m, b.yaw_rad] for b in scene.boxes}
-    belief = Belief(spec, grid.static, radius)
     clock = PlanningClock()
     ctx = StrategyContext(belief, clock, proposer, social_cost, params.robot.speed_mps, radius)
     budget = params.sim.episode_budget_s
@@ -171,10 +181,10 @@ def run_episode(
                         belief.boxes[name] = KnownBox(
                             name, w.box_pose(name), (bx.size_x_m, bx.size_y_m)
                         )
-                # Is a known box on the part of the path still ahead?
+                # Is a box not yet decided about on the part of the path still ahead?
                 here = np.array(spec.world_to_cell(pose[0], pose[1]))
                 k = int(np.argmin(np.abs(cells - here).sum(axis=1)))
-                for name in belief.boxes:
+                for name in belief.undecided():
                     if belief.path_blocked_by(name, cells[k:]):
                         last_scan[:] = [sc]
                         blocking[:] = [name]
@@ -194,14 +204,14 @@ def run_episode(
             name = blocking[0]
             x, y, yaw = robot.pose()
             with clock.measure("global_path"):
-                through = belief.plan((x, y), goal, exclude=(name,))
+                through = belief.plan((x, y), goal)
                 visible = visibility_from_ranges(
                     last_scan[0].ranges_m,
                     last_scan[0].angles_rad,
                     x,
                     y,
                     spec,
-                    occupied=belief.obstacles(exclude=(name,)),
+                    occupied=belief.obstacles(belief.all_except(name)),
                 )
                 visible |= belief.box_mask(name) & ~grid.static
             if through is None:
@@ -227,6 +237,7 @@ def run_episode(
                 return _finish(record, world, clock, trajectory, wall0, False, decision.reason)
             if decision.action == "bypass":
                 assert decision.detour is not None
+                belief.avoid.add(name)
                 path = decision.detour
                 continue
             # remove
@@ -237,6 +248,7 @@ def run_episode(
             )
             if isinstance(planned, str):
                 entry["removal_failure"] = planned
+                belief.avoid.add(name)
                 with clock.measure("detour"):
                     detour = belief.plan((x, y), goal)
                 if detour is None:
@@ -263,6 +275,7 @@ def run_episode(
                 }
             )
             belief.boxes[name] = KnownBox(name, outcome.box_final, box.size_m)
+            belief.avoid.add(name)
             if not outcome.success:
                 return _finish(
                     record, world, clock, trajectory, wall0, False, f"removal_{outcome.reason}"

@@ -109,3 +109,110 @@ def save_map_preview(
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)
+
+
+STOCK_COLOUR = "tab:blue"
+TRAJECTORY_COLOUR = "tab:purple"
+
+
+def draw_episode(ax: plt.Axes, scene: Scene, grid: SceneGrid, record: dict) -> None:
+    """Draw one episode on ``ax`` (paper Fig. 7): initial path, trajectory, boxes, stock poses.
+
+    Args:
+        ax: Axes.
+        scene: The scene.
+        grid: Its rasterisation.
+        record: An :class:`~namo_cli.episode.EpisodeRecord` as a dict.
+    """
+    ax.imshow(
+        np.where(grid.static, 0.0, 1.0),
+        cmap="gray",
+        vmin=0.0,
+        vmax=1.0,
+        origin="lower",
+        extent=_extent(grid),
+        interpolation="nearest",
+    )
+    initial = np.asarray(record["initial_path_xy_m"], dtype=float)
+    if initial.size:
+        ax.plot(*initial.T, "--", color=PATH_COLOUR, lw=1.2, label="initial shortest path")
+    traj = np.asarray(record["trajectory_xy_m"], dtype=float)
+    if traj.size:
+        ax.plot(*traj.T, "-", color=TRAJECTORY_COLOUR, lw=1.6, label="executed trajectory")
+    sizes = {b.name: (b.size_x_m, b.size_y_m) for b in scene.boxes}
+    # Final poses first, so that the outline of an unmoved box stays visible on top.
+    for i, (name, pose) in enumerate(record["boxes_final"].items()):
+        _box_patch(ax, pose, sizes[name], fill=True, label="box, final" if i == 0 else None)
+    for i, (name, pose) in enumerate(record["boxes_initial"].items()):
+        _box_patch(ax, pose, sizes[name], fill=False, label="box, initial" if i == 0 else None)
+    for i, rem in enumerate(record["removals"]):
+        sx, sy = rem["stock_xy_m"]
+        ax.plot(
+            sx,
+            sy,
+            "s",
+            ms=7,
+            mfc="none",
+            mec=STOCK_COLOUR,
+            mew=1.5,
+            label="stock pose" if i == 0 else None,
+        )
+    for d in record["decisions"]:
+        x, y = d["robot_xy_m"]
+        ax.plot(x, y, "o", color="black", ms=3)
+        ax.annotate(
+            f"{d['box']}: {d['action']}",
+            (x, y),
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=6,
+        )
+    sx, sy = record["start_xy_m"]
+    gx, gy = record["goal_xy_m"]
+    ax.plot(sx, sy, "o", color=START_COLOUR, ms=6, label="start")
+    ax.plot(gx, gy, "s", color=GOAL_COLOUR, ms=6, label="goal")
+    ax.set_aspect("equal")
+    ax.set_xlim(0, scene.width_m)
+    ax.set_ylim(0, scene.height_m)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def _box_patch(
+    ax: plt.Axes, pose: list[float], size: tuple[float, float], fill: bool, label: str | None
+) -> None:
+    x, y, yaw = pose
+    c, s = np.cos(yaw), np.sin(yaw)
+    hx, hy = size[0] / 2.0, size[1] / 2.0
+    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    corners = local @ np.array([[c, -s], [s, c]]).T + np.array([x, y])
+    ax.add_patch(
+        Polygon(
+            corners,
+            closed=True,
+            fill=fill,
+            facecolor=BOX_COLOUR,
+            edgecolor="darkgreen",
+            lw=1.2,
+            ls="-" if fill else "--",
+            label=label,
+        )
+    )
+
+
+def save_episode_picture(path: Path, scene: Scene, grid: SceneGrid, record: dict) -> None:
+    """Write the picture of one episode (map, paths, boxes, stock poses, decisions)."""
+    aspect = scene.height_m / scene.width_m
+    fig, ax = plt.subplots(figsize=(6.5, max(2.8, 6.5 * aspect) + 0.8), dpi=120)
+    draw_episode(ax, scene, grid, record)
+    status = (
+        f"{record['total_s']:.1f} s" if record["success"] else f"failed: {record['failure_reason']}"
+    )
+    ax.set_title(
+        f"scene {scene.name}, {record['strategy']}, seed {record['seed']}: {status}", fontsize=9
+    )
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=6.5, frameon=False)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)

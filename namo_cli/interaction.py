@@ -81,11 +81,11 @@ def plan_box_removal(
         box.pose, box.size_m, robot_xy_m, params.robot.radius_m, params.sim.grasp_standoff_m
     )
     with clock.measure("motion_plan"):
-        nav = belief.plan(robot_xy_m, grasp[:2])
+        nav = belief.plan(robot_xy_m, grasp[:2], boxes=belief.all_except())
         pull = None
         if nav is not None:
             pull = plan_pull(
-                belief.obstacles(exclude=(box.name,)),
+                belief.obstacles(belief.all_except(box.name)),
                 belief.spec,
                 grasp[:2],
                 robot_yaw_rad,

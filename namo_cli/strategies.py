@@ -98,7 +98,8 @@ class Strategy(Protocol):
 def plan_detour(detection: Detection, ctx: StrategyContext) -> GridPath | None:
     """Shortest path to the goal with the detected box (and all known ones) as obstacles."""
     with ctx.clock.measure("detour"):
-        return ctx.belief.plan(detection.robot_xy_m, detection.goal_xy_m)
+        avoid = ctx.belief.avoid | {detection.box.name}
+        return ctx.belief.plan(detection.robot_xy_m, detection.goal_xy_m, boxes=avoid)
 
 
 def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal | None:

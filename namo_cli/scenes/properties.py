@@ -134,21 +134,53 @@ def _stock_space(
     return math.inf
 
 
-def scene_properties(scene: Scene, robot_radius_m: float, resolution_m: float) -> dict[str, Any]:
+def _sight_m(
+    grid: SceneGrid,
+    mask: np.ndarray,
+    path: GridPath,
+    near_m: np.ndarray,
+    contact: int,
+    arcs: np.ndarray,
+    detection_range_m: float,
+) -> float:
+    """How far along the path [m] before touching the box the robot first sees it.
+
+    Seen = within ``detection_range_m`` of the footprint, with a static-free line to
+    the box's centre (a proxy for a lidar ray reaching its near face).
+    """
+    rows, cols = np.nonzero(mask)
+    centre = (round(float(rows.mean())), round(float(cols.mean())))
+    for i in range(contact + 1):
+        if near_m[i] <= detection_range_m and _line_of_sight(
+            grid.static, (int(path.cells[i, 0]), int(path.cells[i, 1])), centre
+        ):
+            return float(arcs[contact] - arcs[i])
+    return 0.0
+
+
+def scene_properties(
+    scene: Scene,
+    robot_radius_m: float,
+    resolution_m: float,
+    detection_range_m: float = 2.0,
+) -> dict[str, Any]:
     """The scene's path, detour and stock-space table.
 
     Args:
         scene: The scene (boxes in the order the robot meets them, by convention).
         robot_radius_m: Robot disc radius [m].
         resolution_m: Grid cell side [m/px].
+        detection_range_m: Range within which the lidar detects a box [m].
 
     Returns:
         ``{"shortest_m": float, "boxes": [per box dict]}``; each box dict holds
-        ``name``, ``on_path`` (bool), ``path_position_m`` (arc length where the swept
-        path first touches it, or None), ``detour_m`` and ``detour_ratio`` (boxes 1..k as
-        obstacles), ``detour_alone_m`` and ``detour_alone_ratio`` (box k only),
-        ``detour_extra_m`` (``detour_alone_m - shortest_m``), ``stock_space`` (bool) and
-        ``stock_distance_m`` (to the nearest stock pose, or inf). Lengths [m]; ``inf``
+        ``name``; ``on_path`` (bool); ``path_position_m`` (arc length where the swept
+        path first touches it, or None); ``sight_m`` (path length between first seeing
+        the box and touching it, 0 when off the path); ``detour_m`` and
+        ``detour_ratio`` (boxes 1..k as obstacles); ``detour_alone_m`` and
+        ``detour_alone_ratio`` (box k only); ``detour_extra_m`` (``detour_alone_m -
+        shortest_m``); ``stock_space`` (bool) and ``stock_distance_m`` (to the nearest
+        stock pose, or inf). Lengths [m]; ``inf``
         when no path exists.
     """
     grid = rasterize_scene(scene, resolution_m)
@@ -169,10 +201,12 @@ def scene_properties(scene: Scene, robot_radius_m: float, resolution_m: float) -
         upto = upto | mask
         on_path = bool((swept & mask).any())
         position = None
+        sight = 0.0
         if on_path and path is not None and arcs is not None:
-            near = distance_transform_edt(~mask)[path.cells[:, 0], path.cells[:, 1]]
-            first = int(np.argmax(near * resolution_m <= robot_radius_m))
+            near = distance_transform_edt(~mask)[path.cells[:, 0], path.cells[:, 1]] * resolution_m
+            first = int(np.argmax(near <= robot_radius_m))
             position = float(arcs[first])
+            sight = _sight_m(grid, mask, path, near, first, arcs, detection_range_m)
         detour_upto = _plan(grid.static, upto, start, goal, robot_radius_m, resolution_m)
         detour_alone = _plan(grid.static, mask, start, goal, robot_radius_m, resolution_m)
         upto_m = detour_upto.length_m if detour_upto is not None else math.inf
@@ -188,6 +222,7 @@ def scene_properties(scene: Scene, robot_radius_m: float, resolution_m: float) -
                 "detour_alone_m": alone_m,
                 "detour_alone_ratio": alone_m / shortest if shortest > 0 else math.inf,
                 "detour_extra_m": alone_m - shortest,
+                "sight_m": sight,
                 "stock_space": bool(np.isfinite(stock)),
                 "stock_distance_m": stock,
             }
@@ -207,6 +242,7 @@ def format_properties(name: str, props: dict[str, Any]) -> str:
             f"on_path={b['on_path']!s:<5} at {b['path_position_m'] or 0.0:5.2f} m  "
             f"detour {b['detour_m']:6.2f} ({b['detour_ratio']:4.2f}x)  "
             f"alone {b['detour_alone_m']:6.2f} ({b['detour_alone_ratio']:4.2f}x, "
-            f"+{b['detour_extra_m']:5.2f} m)  stock {b['stock_distance_m']:4.2f} m"
+            f"+{b['detour_extra_m']:5.2f} m)  seen {b['sight_m']:4.2f} m before  "
+            f"stock {b['stock_distance_m']:4.2f} m"
         )
     return "\n".join(lines)

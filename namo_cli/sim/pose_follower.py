@@ -40,6 +40,7 @@ def follow_pose_path(
     sim_params: SimParams,
     *,
     budget_s: float,
+    tolerance_m: float = 0.02,
     stuck_s: float = 4.0,
     on_step: Callable[[World], None] | None = None,
 ) -> FollowResult:
@@ -51,8 +52,10 @@ def follow_pose_path(
         poses: The pose path; the first pose is where the robot is.
         lever_m: Robot-centre-to-box-centre distance [m], which weighs the yaw.
         robot_params: Cruise speed, acceleration and yaw-rate limits.
-        sim_params: Goal tolerance and time step.
+        sim_params: Lookahead.
         budget_s: Simulated time allowed [s].
+        tolerance_m: End within this distance of the last pose [m]: tighter than path
+            following's goal tolerance, since it sets where the box is put down.
         stuck_s: Fail when the remaining distance has not shrunk for this long [s].
         on_step: Called after every physics step (e.g. to log the trajectory).
 
@@ -68,7 +71,7 @@ def follow_pose_path(
     cruise = robot_params.speed_mps
     brake = 0.8 * robot_params.accel_mps2
     look = sim_params.lookahead_m
-    tol = sim_params.goal_tolerance_m
+    tol = tolerance_m
     t0 = world.time_s
     # The robot reports a wrapped yaw; follow it on the path's (unwrapped) branch.
     yaw_u = float(path[0, 2])

@@ -13,12 +13,10 @@ description: >-
   length of the floor and back. A recess opens off the passage just before the box.
 size_m: [16, 10]
 static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
-  - [1.1, 1.2, 4.4, 1.3]  # south corridor, north wall (office doors)
-  - [5.4, 1.2, 10, 1.3]
-  - [10.9, 1.2, 14.6, 1.3]
-  - [1.1, 8.7, 4.4, 8.8]  # north corridor, south wall (office doors)
-  - [5.4, 8.7, 12.4, 8.8]
-  - [13.3, 8.7, 14.6, 8.8]
+  - [1.1, 1.2, 4.4, 1.3]  # south corridor, north wall (start-office door)
+  - [5.4, 1.2, 14.6, 1.3]
+  - [1.1, 8.7, 4.4, 8.8]  # north corridor, south wall (goal-office door)
+  - [5.4, 8.7, 14.6, 8.8]
   - [1.1, 1.2, 1.2, 3.7]  # west passage, east wall (recess opening y 3.7-4.8)
   - [1.1, 4.8, 1.2, 8.8]
   - [14.5, 1.2, 14.6, 4.4]  # east passage, west wall (central corridor mouth)

@@ -1,0 +1,95 @@
+"""Stage ``run``: one episode on one scene with one strategy, and a picture of it.
+
+Writes ``artifacts/runs/<scene>_<strategy>_seed<k>.png`` (like the paper's Fig. 7) and
+the episode record as JSON beside it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from namo_cli.artifacts import ArtifactPaths, write_json
+from namo_cli.episode import run_episode
+from namo_cli.errors import NamoInputError
+from namo_cli.figures import save_episode_picture
+from namo_cli.params import Params
+from namo_cli.scenes.raster import validate_scene
+from namo_cli.scenes.registry import resolve_scene
+from namo_cli.stock.proposers import SamplingProposer, SearchProposer, StockProposer
+from namo_cli.strategies import STRATEGIES
+
+STAGE = "run"
+
+
+def make_proposer(params: Params, root: Path) -> StockProposer:
+    """The stock-region proposer that ``stock.proposer`` names."""
+    weight = params.stock.social_weight_m if params.stock.social else 0.0
+    if params.stock.proposer == "search":
+        return SearchProposer(params.stock.search_window_px, weight)
+    if params.stock.proposer == "sampling":
+        return SamplingProposer(
+            params.stock.sampling_n, params.stock.search_window_px, weight, seed=params.seed
+        )
+    raise NamoInputError("stock.proposer=rl needs the trained policy (issue #4, not built yet)")
+
+
+def make_strategy(name: str) -> Any:
+    """A strategy by name.
+
+    Raises:
+        NamoInputError: Unknown strategy (the message lists the known ones).
+    """
+    if name not in STRATEGIES:
+        raise NamoInputError(f"unknown strategy '{name}' (known: {', '.join(STRATEGIES)})")
+    return STRATEGIES[name]()
+
+
+def run(
+    params: Params,
+    root: Path,
+    scene: str,
+    strategy: str,
+    seed: int = 0,
+    gui: bool = False,
+) -> dict[str, Any]:
+    """Run one episode, write its picture and record; return the record as a dict."""
+    paths = ArtifactPaths(root)
+    the_scene = resolve_scene(scene)
+    grid = validate_scene(the_scene, params.robot.radius_m, params.grid.resolution_m)
+    the_strategy = make_strategy(strategy)
+    proposer = make_proposer(params, root)
+    record = run_episode(the_scene, the_strategy, seed, params, proposer, gui=gui).to_dict()
+    picture = paths.run_picture(the_scene.name, strategy, seed)
+    save_episode_picture(picture, the_scene, grid, record)
+    write_json(paths.run_record(the_scene.name, strategy, seed), _json_safe(record))
+    record["picture"] = str(picture)
+    return record
+
+
+def _json_safe(obj: Any) -> Any:
+    """NaN and infinity as null/strings, so the JSON is standard."""
+    if isinstance(obj, float):
+        if math.isnan(obj):
+            return None
+        if math.isinf(obj):
+            return "inf" if obj > 0 else "-inf"
+        return obj
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def summary_line(record: dict[str, Any]) -> str:
+    """One human-readable line about an episode."""
+    head = f"{record['scene']} / {record['strategy']} / seed {record['seed']}: "
+    if not record["success"]:
+        return head + f"FAILED ({record['failure_reason']}) after {record['execution_s']:.1f} s"
+    acts = ", ".join(f"{d['box']}->{d['action']}" for d in record["decisions"]) or "no box met"
+    return head + (
+        f"total {record['total_s']:.2f} s = execution {record['execution_s']:.2f} s + "
+        f"planning {record['planning_s']:.3f} s; decisions: {acts}"
+    )
