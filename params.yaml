@@ -47,6 +47,54 @@ stock:                        # stock-region proposal (III-B)
   search_window_px: 120       # the baselines' window: the RL policy's reach (30 x 2 px) around the box
   social_weight_m: 1.0
   sampling_n: 50
+  rl_config: improved         # the trained configuration `rl` loads: paper | improved
+  min_start_goal_m: 2.5       # situations drawn anywhere on a map: start-goal distance
+
+train_stock:                  # stage train-stock (appendix B; PPO of SB3 / sb3-contrib)
+  configs: [paper, improved]  # artifacts/stock/<config>/policy_{scost,noscost}.zip
+  n_envs: 8
+  vec_env: dummy              # dummy: one process (the CNN update dominates); subproc
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.01
+  situations: 6000            # training bank (a seed stream of its own)
+  training_scene_share: 0.3   # Fig. 5's four cases; the rest on procedural maps
+  procedural_maps: 200
+  validation_situations: 200  # held-out procedural, for the curve
+  validate_every_steps: 50000
+  checkpoint_every_steps: 100000
+  torch_threads: 2
+  paper:                      # appendix B as printed
+    algorithm: ppo
+    encoder: paper            # Conv(5,2,16)+pool, Conv(3,2,32)+pool, FC 64, head 4
+    features_dim: 64
+    share_features_extractor: false   # two networks, one per learning rate
+    step_px: null             # = stock.step_px (2 px)
+    feasible_only: false
+    steps: 700000
+    actor_lr: 0.0003
+    critic_lr: 0.001
+  improved:                   # what ../shared/notes/stock-rl.md points to
+    algorithm: maskable_ppo   # refused moves masked in training and at inference
+    encoder: improved         # strided convs, no pooling: 10x10 grid of 8 px cells
+    features_dim: 256
+    share_features_extractor: true
+    step_px: 4
+    feasible_only: true
+    steps: 700000
+    actor_lr: 0.0003
+    critic_lr: 0.001
+
+eval_stock:                   # stage eval-stock (Table I, Fig. 6)
+  n: 300                      # on the Fig. 4 environments, unseen in training
+  scenes: [pybullet_1, pybullet_2]
+  heldout_n: 300              # generalisation: held-out procedural maps
+  heldout_maps: 100
+  torch_threads: 1            # APT on one core
 
 maps:                         # stage generate-maps
   random_count: 0             # procedural layouts beside the paper's 15 scenes

@@ -141,6 +141,106 @@ class StockParams:
         ge=0,
     )
     sampling_n: int = _p(50, "candidate poses the sampling baseline draws", ge=1)
+    rl_config: Literal["paper", "improved"] = _p(
+        "improved", "trained configuration the rl proposer loads: paper or improved"
+    )
+    min_start_goal_m: float = _p(
+        2.5, "situations drawn anywhere on a map: start and goal at least this far apart [m]", ge=0
+    )
+
+
+@dataclass(frozen=True)
+class StockPolicyParams:
+    """One configuration of the stock-region policy: ``paper`` = appendix B as printed."""
+
+    algorithm: Literal["ppo", "maskable_ppo"] = _p(
+        "ppo", "ppo (SB3) or maskable_ppo (sb3-contrib: refused moves masked in training and use)"
+    )
+    encoder: Literal["paper", "improved"] = _p(
+        "paper", "features extractor: paper (appendix B) or improved (keeps resolution)"
+    )
+    features_dim: int = _p(64, "width of the encoder's last fully connected layer", ge=1)
+    share_features_extractor: bool = _p(
+        False, "actor and critic share one encoder (else two, one per learning rate)"
+    )
+    step_px: int | None = _p(None, "one action moves this far [px]; null = stock.step_px", ge=1)
+    feasible_only: bool = _p(
+        False, "train only on situations where a valid pose lies within N moves"
+    )
+    steps: int = _p(700_000, "total environment steps of training", ge=1)
+    actor_lr: float = _p(3e-4, "actor learning rate (appendix B)", gt=0)
+    critic_lr: float = _p(1e-3, "critic learning rate (appendix B)", gt=0)
+
+
+@dataclass(frozen=True)
+class ImprovedStockPolicyParams(StockPolicyParams):
+    """The ``improved`` configuration: what ../shared/notes/stock-rl.md points to."""
+
+    algorithm: Literal["ppo", "maskable_ppo"] = _p(
+        "maskable_ppo",
+        "ppo (SB3) or maskable_ppo (sb3-contrib: refused moves masked in training and use)",
+    )
+    encoder: Literal["paper", "improved"] = _p(
+        "improved", "features extractor: paper (appendix B) or improved (keeps resolution)"
+    )
+    features_dim: int = _p(256, "width of the encoder's last fully connected layer", ge=1)
+    share_features_extractor: bool = _p(
+        True, "actor and critic share one encoder (else two, one per learning rate)"
+    )
+    step_px: int | None = _p(4, "one action moves this far [px]; null = stock.step_px", ge=1)
+    feasible_only: bool = _p(
+        True, "train only on situations where a valid pose lies within N moves"
+    )
+
+
+@dataclass(frozen=True)
+class TrainStockParams:
+    """Stage ``train-stock``: PPO on the stock-region environment (III-B, appendix B)."""
+
+    configs: tuple[str, ...] = _p(["paper", "improved"], "configurations to train")
+    n_envs: int = _p(8, "parallel environments", ge=1)
+    vec_env: Literal["dummy", "subproc"] = _p(
+        "dummy", "dummy (one process) or subproc (one process per environment)"
+    )
+    n_steps: int = _p(256, "PPO rollout length per environment", ge=8)
+    batch_size: int = _p(256, "PPO minibatch size", ge=8)
+    n_epochs: int = _p(4, "PPO epochs per rollout (4: ~3x faster than 10, same plateau)", ge=1)
+    gamma: float = _p(0.99, "discount factor", gt=0, le=1)
+    gae_lambda: float = _p(0.95, "GAE lambda", ge=0, le=1)
+    clip_range: float = _p(0.2, "PPO clipping", gt=0)
+    ent_coef: float = _p(0.01, "entropy bonus", ge=0)
+    situations: int = _p(6000, "situations in the training bank", ge=1)
+    training_scene_share: float = _p(
+        0.3, "share of situations drawn on Fig. 5's four training cases (rest: procedural)",
+        ge=0, le=1,
+    )
+    procedural_maps: int = _p(200, "procedural maps the training bank draws on", ge=0)
+    validation_situations: int = _p(
+        200, "held-out procedural situations for the training curve's success rate", ge=1
+    )
+    validate_every_steps: int = _p(50_000, "steps between two points of the curve", ge=1)
+    checkpoint_every_steps: int = _p(100_000, "steps between two checkpoints", ge=1)
+    torch_threads: int = _p(2, "torch CPU threads during training", ge=1)
+    paper: StockPolicyParams = field(default_factory=StockPolicyParams)
+    improved: ImprovedStockPolicyParams = field(default_factory=ImprovedStockPolicyParams)
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.configs) - {"paper", "improved"})
+        if unknown or not self.configs:
+            raise ParamsError(
+                f"train_stock.configs must list paper and/or improved, got {list(self.configs)}"
+            )
+
+
+@dataclass(frozen=True)
+class EvalStockParams:
+    """Stage ``eval-stock``: Table I on unseen situations, and generalisation."""
+
+    n: int = _p(300, "test situations on the Fig. 4 environments (paper: 300)", ge=1)
+    scenes: tuple[str, ...] = _p(["pybullet_1", "pybullet_2"], "the test environments")
+    heldout_n: int = _p(300, "test situations on held-out procedural maps", ge=0)
+    heldout_maps: int = _p(100, "held-out procedural maps (a seed stream of their own)", ge=1)
+    torch_threads: int = _p(1, "torch CPU threads while timing proposals (APT on one core)", ge=1)
 
 
 @dataclass(frozen=True)
@@ -185,6 +285,8 @@ class Params:
     maps: MapsParams = field(default_factory=MapsParams)
     sim: SimParams = field(default_factory=SimParams)
     stock: StockParams = field(default_factory=StockParams)
+    train_stock: TrainStockParams = field(default_factory=TrainStockParams)
+    eval_stock: EvalStockParams = field(default_factory=EvalStockParams)
 
     def section(self, name: str) -> Any:
         """A section by name, e.g. ``params.section("robot")``."""

@@ -43,7 +43,7 @@ static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
   - [15, 9.8, 16, 11.4]  # desk, goal office
 boxes:
   - {name: box1, center_m: [8.55, 1.5], size_m: [0.5, 0.5], yaw_rad: 0, mass_kg: 5}
-  - {name: box2, center_m: [12.8, 6.5], size_m: [0.45, 0.45], yaw_rad: 0, mass_kg: 5}
+  - {name: box2, center_m: [10.7, 4.65], size_m: [0.45, 0.45], yaw_rad: 0, mass_kg: 5}
 start_region: [0.6, 9.4, 1.6, 10.4]
 goal_region: [13.6, 10.6, 14.6, 11.6]
 properties:  # design intent, checked by tests/unit/test_scene_files.py
