@@ -4,11 +4,17 @@ detect, decide and act until the goal is reached or the episode fails (paper Fig
 Total time = execution time (simulated) + planning time (wall clock of the planning
 code, :class:`~namo_cli.timing.PlanningClock`). The record keeps every decision with
 the estimates it was made on, the planning-time breakdown and the trajectory.
+
+The loop lives in :class:`EpisodeRunner`, whose state (world snapshot + the robot's
+belief, clock and record) can be saved and restored: the ``oracle`` strategy runs both
+options of a decision to completion in copies and keeps the faster.
 """
 
 from __future__ import annotations
 
+import copy
 import math
+import time
 import zlib
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -17,6 +23,7 @@ import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.errors import SceneError
+from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.inflate import inflate
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.geometry.visibility import visibility_from_ranges
@@ -28,7 +35,7 @@ from namo_cli.sim.follower import follow_path
 from namo_cli.sim.lidar import LidarScan, detect_boxes, scan
 from namo_cli.sim.world import World
 from namo_cli.stock.proposers import StockProposer
-from namo_cli.strategies import Detection, Strategy, StrategyContext
+from namo_cli.strategies import Decision, Detection, Strategy, StrategyContext
 from namo_cli.timing import PlanningClock
 
 #: Decisions per episode after which it fails (a strategy that keeps re-deciding).
@@ -42,8 +49,8 @@ class EpisodeRecord:
     """Everything one episode measured (one row of ``episodes.parquet``).
 
     Times are seconds: ``execution_s`` simulated, ``planning_s`` wall clock,
-    ``total_s`` their sum. ``trajectory_xy_m`` is the robot's path, ``(N, 2)``, sampled
-    every :data:`TRAJECTORY_PERIOD_S` of simulated time.
+    ``total_s`` their sum (NaN when the episode failed). ``trajectory_xy_m`` is the
+    robot's path, ``(N, 2)``, sampled every :data:`TRAJECTORY_PERIOD_S` of simulated time.
     """
 
     scene: str
@@ -98,17 +105,278 @@ def draw_start_goal(
     return out[0], out[1]
 
 
-class _Trajectory:
-    def __init__(self, world: World) -> None:
-        self.points: list[list[float]] = []
-        self.next_t = 0.0
-        self.world = world
+@dataclass
+class _State:
+    """The copyable part of an episode (the world is saved separately)."""
 
-    def sample(self, world: World) -> None:
-        if world.time_s + 1e-9 >= self.next_t:
+    belief: Belief
+    clock: PlanningClock
+    record: EpisodeRecord
+    path: GridPath | None
+    trajectory: list[list[float]]
+    next_sample_t: float
+    done: bool = False
+
+
+class EpisodeRunner:
+    """Runs one episode, decision by decision.
+
+    ``run()`` plays the whole episode with ``strategy``. For branching (the oracle),
+    ``advance()`` runs until the next decision and returns its :class:`Detection` (or
+    ``None`` when the episode ended); ``apply(decision)`` executes one; ``snapshot()``
+    and ``restore()`` save and restore everything.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        strategy_name: str,
+        seed: int,
+        params: Params,
+        proposer: StockProposer,
+        world: World,
+        grid: SceneGrid,
+        social_cost: np.ndarray,
+        start: tuple[float, float],
+        goal: tuple[float, float],
+    ) -> None:
+        self.scene = scene
+        self.params = params
+        self.world = world
+        self.grid = grid
+        self.spec = grid.spec
+        self.goal = goal
+        self.wall0 = time.perf_counter()
+        radius = params.robot.radius_m
+        record = EpisodeRecord(scene=scene.name, strategy=strategy_name, seed=seed)
+        record.start_xy_m, record.goal_xy_m = start, goal
+        record.boxes_initial = {b.name: [b.x_m, b.y_m, b.yaw_rad] for b in scene.boxes}
+        self.s = _State(
+            Belief(self.spec, grid.static, radius), PlanningClock(), record, None, [], 0.0
+        )
+        self.proposer = proposer
+        self.social_cost = social_cost
+        self._last_scan: LidarScan | None = None
+        self._blocking: str | None = None
+        self._sample(world)
+        with self.s.clock.measure("global_path"):
+            self.s.path = self.s.belief.plan(start, goal)
+        if self.s.path is None:
+            self._finish(False, "no_path_to_goal")
+        else:
+            record.initial_path_m = self.s.path.length_m
+            record.initial_path_xy_m = self.spec.cells_to_world(self.s.path.cells).round(4).tolist()
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def record(self) -> EpisodeRecord:
+        return self.s.record
+
+    @property
+    def context(self) -> StrategyContext:
+        p = self.params
+        return StrategyContext(
+            self.s.belief,
+            self.s.clock,
+            self.proposer,
+            self.social_cost,
+            p.robot.speed_mps,
+            p.robot.radius_m,
+        )
+
+    def snapshot(self) -> tuple[int, _State]:
+        """Save world and episode state; pair with :meth:`restore`."""
+        return self.world.save_state(), copy.deepcopy(self.s)
+
+    def restore(self, snap: tuple[int, _State]) -> None:
+        """Return to a snapshot (it can be restored again)."""
+        world_state, state = snap
+        self.world.restore_state(world_state)
+        self.s = copy.deepcopy(state)
+
+    def _sample(self, world: World) -> None:
+        if world.time_s + 1e-9 >= self.s.next_sample_t:
             x, y, _ = world.robot.pose()  # type: ignore[union-attr]
-            self.points.append([round(x, 4), round(y, 4)])
-            self.next_t = world.time_s + TRAJECTORY_PERIOD_S
+            self.s.trajectory.append([round(x, 4), round(y, 4)])
+            self.s.next_sample_t = world.time_s + TRAJECTORY_PERIOD_S
+
+    # ------------------------------------------------------------------ the loop
+
+    def run(self, strategy: Strategy) -> EpisodeRecord:
+        """Play the episode to its end with ``strategy``."""
+        while True:
+            detection = self.advance()
+            if detection is None:
+                return self.record
+            self.apply(detection, strategy.decide(detection, self.context))
+
+    def advance(self) -> Detection | None:
+        """Follow the current path until a box blocks it; return that detection.
+
+        Returns ``None`` when the episode has ended (goal reached or failed).
+        """
+        if self.s.done:
+            return None
+        world, robot, spec, belief = self.world, self.world.robot, self.spec, self.s.belief
+        assert robot is not None and self.s.path is not None
+        path_xy = spec.cells_to_world(self.s.path.cells)
+        path_xy[-1] = self.goal
+        cells = self.s.path.cells
+        params = self.params
+
+        def monitor(w: World) -> bool:
+            self._sample(w)
+            pose = w.robot.pose()  # type: ignore[union-attr]
+            sc = scan(w, pose, params.sensing)
+            for name in detect_boxes(sc, w, params.sensing):
+                if name not in belief.boxes and name != _held_name(w):
+                    bx = self.scene.box(name)
+                    belief.boxes[name] = KnownBox(
+                        name, w.box_pose(name), (bx.size_x_m, bx.size_y_m)
+                    )
+            # Is a box not yet decided about on the part of the path still ahead?
+            here = np.array(spec.world_to_cell(pose[0], pose[1]))
+            k = int(np.argmin(np.abs(cells - here).sum(axis=1)))
+            for name in belief.undecided():
+                if belief.path_blocked_by(name, cells[k:]):
+                    self._last_scan, self._blocking = sc, name
+                    return True
+            return False
+
+        result = follow_path(
+            world,
+            robot,
+            path_xy,
+            params.robot,
+            params.sim,
+            monitor=monitor,
+            budget_s=params.sim.episode_budget_s - world.time_s,
+        )
+        if result.reached:
+            self._finish(True, "")
+            return None
+        if result.reason != "monitor":
+            self._finish(False, result.reason)
+            return None
+        if len(self.record.decisions) >= MAX_DECISIONS:
+            self._finish(False, "too_many_decisions")
+            return None
+        return self._detection()
+
+    def _detection(self) -> Detection:
+        name, sc = self._blocking, self._last_scan
+        assert name is not None and sc is not None
+        belief = self.s.belief
+        x, y, _ = self.world.robot.pose()  # type: ignore[union-attr]
+        with self.s.clock.measure("global_path"):
+            through = belief.plan((x, y), self.goal)
+            visible = visibility_from_ranges(
+                sc.ranges_m,
+                sc.angles_rad,
+                x,
+                y,
+                self.spec,
+                occupied=belief.obstacles(belief.all_except(name)),
+            )
+            # The detected box's own footprint counts as clear: it is what is moved.
+            visible |= belief.box_mask(name) & ~self.grid.static
+        path = through if through is not None else self.s.path
+        assert path is not None
+        return Detection(belief.boxes[name], (x, y), self.goal, path, visible)
+
+    def apply(self, detection: Detection, decision: Decision) -> None:
+        """Execute ``decision`` for ``detection`` and record it."""
+        s, world, params = self.s, self.world, self.params
+        name = detection.box.name
+        x, y = detection.robot_xy_m
+        yaw = world.robot.pose()[2]  # type: ignore[union-attr]
+        entry: dict[str, Any] = {
+            "box": name,
+            "t_s": world.time_s,
+            "robot_xy_m": [x, y],
+            "action": decision.action,
+            "reason": decision.reason,
+            "bypass_time_s": decision.bypass_time_s,
+            "removal_time_s": decision.removal_time_s,
+            "stock_xy_m": None
+            if decision.stock is None
+            else [decision.stock.x_m, decision.stock.y_m],
+        }
+        s.record.decisions.append(entry)
+        if decision.action == "fail":
+            self._finish(False, decision.reason)
+            return
+        if decision.action == "bypass":
+            assert decision.detour is not None
+            s.belief.avoid.add(name)
+            s.path = decision.detour
+            return
+        assert decision.stock is not None
+        box = s.belief.boxes[name]
+        stock_xy = (decision.stock.x_m, decision.stock.y_m)
+        planned = plan_box_removal(s.belief, box, (x, y), yaw, stock_xy, params, s.clock)
+        if isinstance(planned, str):
+            # Reported, never hidden: the removal cannot be planned; detour instead.
+            entry["removal_failure"] = planned
+            s.belief.avoid.add(name)
+            with s.clock.measure("detour"):
+                s.path = s.belief.plan((x, y), self.goal)
+            if s.path is None:
+                self._finish(False, f"removal_{planned}_and_no_detour")
+            else:
+                entry["fallback"] = "bypass"
+            return
+        outcome = execute_removal(
+            world, box, planned, params, params.sim.episode_budget_s - world.time_s, self._sample
+        )
+        s.record.removals.append(
+            {
+                "box": name,
+                "success": outcome.success,
+                "reason": outcome.reason,
+                "execution_s": outcome.execution_s,
+                "actions": outcome.actions,
+                "task_plan": list(outcome.task_plan),
+                "stock_xy_m": list(stock_xy),
+                "box_final": list(outcome.box_final),
+                "pull_length_m": planned.pull.length_m,
+            }
+        )
+        s.belief.boxes[name] = KnownBox(name, outcome.box_final, box.size_m)
+        s.belief.avoid.add(name)
+        if not outcome.success:
+            self._finish(False, f"removal_{outcome.reason}")
+            return
+        rx, ry, _ = world.robot.pose()  # type: ignore[union-attr]
+        with s.clock.measure("global_path"):
+            s.path = s.belief.plan((rx, ry), self.goal)
+        if s.path is None:
+            self._finish(False, "no_path_after_removal")
+
+    def _finish(self, success: bool, reason: str) -> None:
+        s, world = self.s, self.world
+        self._sample(world)
+        record = s.record
+        record.success = success
+        record.failure_reason = reason
+        record.execution_s = world.time_s
+        record.planning_s = s.clock.total_s
+        record.planning_breakdown_s = dict(s.clock.components)
+        record.total_s = record.execution_s + record.planning_s if success else math.nan
+        pts = np.asarray(s.trajectory, dtype=float)
+        record.path_length_m = (
+            float(np.hypot(*np.diff(pts, axis=0).T).sum()) if len(pts) > 1 else 0.0
+        )
+        record.trajectory_xy_m = s.trajectory
+        record.boxes_final = {n: list(world.box_pose(n)) for n in world.box_ids}
+        record.wall_s = time.perf_counter() - self.wall0
+        s.done = True
+
+
+def _held_name(world: World) -> str | None:
+    held = world.robot.holding if world.robot is not None else None
+    return None if held is None else world.box_name(held)
 
 
 def run_episode(
@@ -125,7 +393,8 @@ def run_episode(
 
     Args:
         scene: The scene (validated).
-        strategy: What to do at each detection.
+        strategy: What to do at each detection (a strategy with a ``play(runner)``
+            method, such as the oracle, drives the runner itself).
         seed: Seed of the start/goal draw.
         params: Parameters (robot, sensing, sim, stock).
         proposer: The stock-region proposer the strategy uses.
@@ -133,184 +402,15 @@ def run_episode(
             prior knowledge of the static map, so it is not charged as planning time).
         gui: Watch in a pybullet GUI where a display exists.
     """
-    import time
-
-    wall0 = time.perf_counter()
-    res, radius = params.grid.resolution_m, params.robot.radius_m
+    res = params.grid.resolution_m
     grid = rasterize_scene(scene, res)
-    spec = grid.spec
     if social_cost is None:
         social_cost = social_cost_map(grid.static, res, params.social)
-    belief = Belief(spec, grid.static, radius)
-    clearance = radius + belief.margin_m
+    clearance = params.robot.radius_m + Belief.margin_m
     start, goal = draw_start_goal(scene, grid, clearance, episode_rng(scene.name, seed))
-    record = EpisodeRecord(scene=scene.name, strategy=strategy.name, seed=seed)
-    record.start_xy_m, record.goal_xy_m = start, goal
-    record.boxes_initial = {b.name: [b.x_m, b.y_m, b.yaw_rad] for b in scene.boxes}
-    clock = PlanningClock()
-    ctx = StrategyContext(belief, clock, proposer, social_cost, params.robot.speed_mps, radius)
-    budget = params.sim.episode_budget_s
-
     with World.from_scene(scene, params.robot, params.sim, gui, start_pose=(*start, 0.0)) as world:
-        robot = world.robot
-        assert robot is not None
-        trajectory = _Trajectory(world)
-        trajectory.sample(world)
-        with clock.measure("global_path"):
-            path = belief.plan(start, goal)
-        if path is None:
-            return _finish(record, world, clock, trajectory, wall0, False, "no_path_to_goal")
-        record.initial_path_m = path.length_m
-        record.initial_path_xy_m = spec.cells_to_world(path.cells).round(4).tolist()
-        handled: set[str] = set()
-        last_scan: list[LidarScan] = []
-        blocking: list[str] = []
-
-        while True:
-            path_xy = spec.cells_to_world(path.cells)
-            path_xy[-1] = goal
-            cells = path.cells
-
-            def monitor(w: World, cells: np.ndarray = cells) -> bool:
-                trajectory.sample(w)
-                pose = w.robot.pose()  # type: ignore[union-attr]
-                sc = scan(w, pose, params.sensing)
-                for name in detect_boxes(sc, w, params.sensing):
-                    if name not in belief.boxes:
-                        bx = scene.box(name)
-                        belief.boxes[name] = KnownBox(
-                            name, w.box_pose(name), (bx.size_x_m, bx.size_y_m)
-                        )
-                # Is a box not yet decided about on the part of the path still ahead?
-                here = np.array(spec.world_to_cell(pose[0], pose[1]))
-                k = int(np.argmin(np.abs(cells - here).sum(axis=1)))
-                for name in belief.undecided():
-                    if belief.path_blocked_by(name, cells[k:]):
-                        last_scan[:] = [sc]
-                        blocking[:] = [name]
-                        return True
-                return False
-
-            left = budget - world.time_s
-            result = follow_path(
-                world, robot, path_xy, params.robot, params.sim, monitor=monitor, budget_s=left
-            )
-            if result.reached:
-                return _finish(record, world, clock, trajectory, wall0, True, "")
-            if result.reason != "monitor":
-                return _finish(record, world, clock, trajectory, wall0, False, result.reason)
-            if len(record.decisions) >= MAX_DECISIONS:
-                return _finish(record, world, clock, trajectory, wall0, False, "too_many_decisions")
-            name = blocking[0]
-            x, y, yaw = robot.pose()
-            with clock.measure("global_path"):
-                through = belief.plan((x, y), goal)
-                visible = visibility_from_ranges(
-                    last_scan[0].ranges_m,
-                    last_scan[0].angles_rad,
-                    x,
-                    y,
-                    spec,
-                    occupied=belief.obstacles(belief.all_except(name)),
-                )
-                visible |= belief.box_mask(name) & ~grid.static
-            if through is None:
-                through = path
-            detection = Detection(belief.boxes[name], (x, y), goal, through, visible)
-            decision = strategy.decide(detection, ctx)
-            entry: dict[str, Any] = {
-                "box": name,
-                "t_s": world.time_s,
-                "robot_xy_m": [x, y],
-                "action": decision.action,
-                "reason": decision.reason,
-                "bypass_time_s": decision.bypass_time_s,
-                "removal_time_s": decision.removal_time_s,
-                "stock_xy_m": None
-                if decision.stock is None
-                else [decision.stock.x_m, decision.stock.y_m],
-                "repeat": name in handled,
-            }
-            record.decisions.append(entry)
-            handled.add(name)
-            if decision.action == "fail":
-                return _finish(record, world, clock, trajectory, wall0, False, decision.reason)
-            if decision.action == "bypass":
-                assert decision.detour is not None
-                belief.avoid.add(name)
-                path = decision.detour
-                continue
-            # remove
-            assert decision.stock is not None
-            box = belief.boxes[name]
-            planned = plan_box_removal(
-                belief, box, (x, y), yaw, (decision.stock.x_m, decision.stock.y_m), params, clock
-            )
-            if isinstance(planned, str):
-                entry["removal_failure"] = planned
-                belief.avoid.add(name)
-                with clock.measure("detour"):
-                    detour = belief.plan((x, y), goal)
-                if detour is None:
-                    return _finish(
-                        record, world, clock, trajectory, wall0, False, f"removal_{planned}"
-                    )
-                entry["fallback"] = "bypass"
-                path = detour
-                continue
-            outcome = execute_removal(
-                world, box, planned, params, budget - world.time_s, on_step=trajectory.sample
-            )
-            record.removals.append(
-                {
-                    "box": name,
-                    "success": outcome.success,
-                    "reason": outcome.reason,
-                    "execution_s": outcome.execution_s,
-                    "actions": outcome.actions,
-                    "task_plan": list(outcome.task_plan),
-                    "stock_xy_m": [decision.stock.x_m, decision.stock.y_m],
-                    "box_final": list(outcome.box_final),
-                    "pull_length_m": planned.pull.length_m,
-                }
-            )
-            belief.boxes[name] = KnownBox(name, outcome.box_final, box.size_m)
-            belief.avoid.add(name)
-            if not outcome.success:
-                return _finish(
-                    record, world, clock, trajectory, wall0, False, f"removal_{outcome.reason}"
-                )
-            x, y, _ = robot.pose()
-            with clock.measure("global_path"):
-                replanned = belief.plan((x, y), goal)
-            if replanned is None:
-                return _finish(
-                    record, world, clock, trajectory, wall0, False, "no_path_after_removal"
-                )
-            path = replanned
-
-
-def _finish(
-    record: EpisodeRecord,
-    world: World,
-    clock: PlanningClock,
-    trajectory: _Trajectory,
-    wall0: float,
-    success: bool,
-    reason: str,
-) -> EpisodeRecord:
-    import time
-
-    trajectory.sample(world)
-    record.success = success
-    record.failure_reason = reason
-    record.execution_s = world.time_s
-    record.planning_s = clock.total_s
-    record.planning_breakdown_s = dict(clock.components)
-    record.total_s = record.execution_s + record.planning_s if success else math.nan
-    pts = np.asarray(trajectory.points, dtype=float)
-    record.path_length_m = float(np.hypot(*np.diff(pts, axis=0).T).sum()) if len(pts) > 1 else 0.0
-    record.trajectory_xy_m = trajectory.points
-    record.boxes_final = {name: list(world.box_pose(name)) for name in world.box_ids}
-    record.wall_s = time.perf_counter() - wall0
-    return record
+        runner = EpisodeRunner(
+            scene, strategy.name, seed, params, proposer, world, grid, social_cost, start, goal
+        )
+        play = getattr(strategy, "play", None)
+        return play(runner) if play is not None else runner.run(strategy)

@@ -25,6 +25,7 @@ scene's grid (map_server's own consumers mostly ignore it too).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -195,14 +196,15 @@ def save_ros_map(
     image_path = yaml_path.with_suffix(".pgm")
     header = f"P5\n# namo map, {resolution_m} m/pixel\n{w} {h}\n255\n".encode("ascii")
     image_path.write_bytes(header + pixels.tobytes())
-    meta = {
-        "image": image_path.name,
-        "resolution": float(resolution_m),
-        "origin": [float(origin_xy_m[0]), float(origin_xy_m[1]), 0.0],
-        "negate": 0,
-        "occupied_thresh": 0.65,
-        "free_thresh": 0.196,
-        "mode": "trinary",
-    }
-    yaml_path.write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
+    # Written by hand to keep map_server's usual layout (origin as a flow list).
+    yaml_path.write_text(
+        f"image: {json.dumps(image_path.name)}\n"
+        f"resolution: {float(resolution_m)!r}\n"
+        f"origin: [{float(origin_xy_m[0])!r}, {float(origin_xy_m[1])!r}, 0.0]\n"
+        "negate: 0\n"
+        "occupied_thresh: 0.65\n"
+        "free_thresh: 0.196\n"
+        "mode: trinary\n",
+        encoding="utf-8",
+    )
     return image_path

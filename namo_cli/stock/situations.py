@@ -334,3 +334,17 @@ def build_bank(
         box_size_m=np.asarray(size, dtype=float).reshape(-1, 2),
         robot_xy_m=np.asarray(robot, dtype=float).reshape(-1, 2),
     )
+
+
+def demo_bank(n: int = 16, seed: int = 0) -> SituationBank:
+    """A small bank on Fig. 5's four training cases, with default parameters.
+
+    What ``gymnasium.make("namo/StockRegion-v0")`` draws from when given no bank.
+    """
+    from namo_cli.scenes.registry import resolve_scene
+
+    params = Params()
+    contexts = [
+        scene_context(resolve_scene(name), params) for name in ("train_1", "train_2", "train_3", "train_4")
+    ]
+    return build_bank(contexts, n, np.random.default_rng(seed), params)
