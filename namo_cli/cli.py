@@ -167,7 +167,7 @@ def run_episode(
     ctx: typer.Context,
     scene: Annotated[str, typer.Option("--scene", help="Scene name (e.g. b) or scene file.")],
     strategy: Annotated[
-        str, typer.Option("--strategy", help="bypass | removal (ours, oracle: issue #6).")
+        str, typer.Option("--strategy", help="bypass | removal | ours | oracle.")
     ] = "removal",
     seed: Annotated[
         int | None, typer.Option("--seed", help="Seed of the start/goal draw [default: 0].")

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -156,5 +156,101 @@ class RemovalStrategy:
         return _bypass_decision(plan_detour(detection, ctx), ctx.speed_mps, "no stock region found")
 
 
-#: The strategies built so far, by name.
-STRATEGIES: dict[str, type] = {"bypass": BypassStrategy, "removal": RemovalStrategy}
+class RemovalTimeEstimator(Protocol):
+    """Predicts a removal's time [s] (planning + execution, from detection to unload)."""
+
+    def predict_s(
+        self,
+        static: np.ndarray,
+        spec: Any,
+        robot_xy_m: tuple[float, float],
+        box_pose: tuple[float, float, float],
+        box_size_m: tuple[float, float],
+        stock_xy_m: tuple[float, float],
+    ) -> float:
+        """Predicted removal time [s]."""
+        ...
+
+
+def drop_off_xy(
+    detection: Detection, stock: StockProposal, ctx: StrategyContext
+) -> tuple[float, float]:
+    """Where the robot will stand after unloading: the stock pose minus the grasp offset.
+
+    The pull keeps the box at its grasp offset from the robot; translating box and
+    robot together gives the drop-off (a turn during the pull moves it, by at most the
+    offset's length).
+    """
+    from namo_cli.planning.motion import grasp_pose
+
+    box = detection.box
+    gx, gy, _ = grasp_pose(box.pose, box.size_m, detection.robot_xy_m, ctx.robot_radius_m, 0.0)
+    return (stock.x_m + gx - box.pose[0], stock.y_m + gy - box.pose[1])
+
+
+@dataclass(frozen=True)
+class OursStrategy:
+    """The paper's method (III-C): compare predicted total times, take the smaller.
+
+    bypass time = detour length / speed (infinite without a detour);
+    removal time = predicted removal time (cost network) for the proposer's stock pose +
+    remaining path from the drop-off to the goal / speed (infinite without a stock pose).
+
+    Attributes:
+        estimator: The removal-time estimator (the cost network).
+    """
+
+    estimator: RemovalTimeEstimator
+    name: str = "ours"
+
+    def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
+        detour = plan_detour(detection, ctx)
+        bypass_s = math.inf if detour is None else detour.length_m / ctx.speed_mps
+        stock = propose_stock(detection, ctx)
+        removal_s = math.inf
+        if stock is not None:
+            with ctx.clock.measure("cost_estimation"):
+                box = detection.box
+                predicted = self.estimator.predict_s(
+                    ctx.belief.static,
+                    ctx.belief.spec,
+                    detection.robot_xy_m,
+                    box.pose,
+                    box.size_m,
+                    (stock.x_m, stock.y_m),
+                )
+                drop = drop_off_xy(detection, stock, ctx)
+                placed = KnownBox(box.name, (stock.x_m, stock.y_m, box.pose[2]), box.size_m)
+                rest = _remaining_length_m(ctx.belief, placed, drop, detection.goal_xy_m)
+                removal_s = predicted + rest / ctx.speed_mps
+        return choose(bypass_s, removal_s, detour, stock)
+
+
+def _remaining_length_m(
+    belief: Belief, placed: KnownBox, start_xy: tuple[float, float], goal_xy: tuple[float, float]
+) -> float:
+    """Shortest path length [m] from ``start_xy`` to the goal with the box at its stock pose."""
+    trial = Belief(belief.spec, belief.static, belief.robot_radius_m, belief.margin_m)
+    trial.boxes = {**belief.boxes, placed.name: placed}
+    trial.avoid = set(belief.avoid) | {placed.name}
+    path = trial.plan(start_xy, goal_xy)
+    return math.inf if path is None else path.length_m
+
+
+def choose(
+    bypass_s: float,
+    removal_s: float,
+    detour: GridPath | None,
+    stock: StockProposal | None,
+) -> Decision:
+    """The decision of III-C from the two estimates (ties go to bypass: no interaction)."""
+    if math.isinf(bypass_s) and math.isinf(removal_s):
+        return Decision("fail", "neither a detour nor a stock region", bypass_s, removal_s)
+    if removal_s < bypass_s:
+        return Decision("remove", "removal predicted faster", bypass_s, removal_s, detour, stock)
+    return Decision("bypass", "bypass predicted faster", bypass_s, removal_s, detour, stock)
+
+
+def strategy_names() -> tuple[str, ...]:
+    """Every strategy, by the name the CLI takes."""
+    return ("bypass", "removal", "ours", "oracle")

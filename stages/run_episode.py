@@ -12,38 +12,13 @@ from typing import Any
 
 from namo_cli.artifacts import ArtifactPaths, write_json
 from namo_cli.episode import run_episode
-from namo_cli.errors import NamoInputError
+from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.figures import save_episode_picture
 from namo_cli.params import Params
 from namo_cli.scenes.raster import validate_scene
 from namo_cli.scenes.registry import resolve_scene
-from namo_cli.stock.proposers import SamplingProposer, SearchProposer, StockProposer
-from namo_cli.strategies import STRATEGIES
 
 STAGE = "run"
-
-
-def make_proposer(params: Params, root: Path) -> StockProposer:
-    """The stock-region proposer that ``stock.proposer`` names."""
-    weight = params.stock.social_weight_m if params.stock.social else 0.0
-    if params.stock.proposer == "search":
-        return SearchProposer(params.stock.search_window_px, weight)
-    if params.stock.proposer == "sampling":
-        return SamplingProposer(
-            params.stock.sampling_n, params.stock.search_window_px, weight, seed=params.seed
-        )
-    raise NamoInputError("stock.proposer=rl needs the trained policy (issue #4, not built yet)")
-
-
-def make_strategy(name: str) -> Any:
-    """A strategy by name.
-
-    Raises:
-        NamoInputError: Unknown strategy (the message lists the known ones).
-    """
-    if name not in STRATEGIES:
-        raise NamoInputError(f"unknown strategy '{name}' (known: {', '.join(STRATEGIES)})")
-    return STRATEGIES[name]()
 
 
 def run(
@@ -58,7 +33,7 @@ def run(
     paths = ArtifactPaths(root)
     the_scene = resolve_scene(scene)
     grid = validate_scene(the_scene, params.robot.radius_m, params.grid.resolution_m)
-    the_strategy = make_strategy(strategy)
+    the_strategy = make_strategy(strategy, params, root)
     proposer = make_proposer(params, root)
     record = run_episode(the_scene, the_strategy, seed, params, proposer, gui=gui).to_dict()
     picture = paths.run_picture(the_scene.name, strategy, seed)

@@ -1,0 +1,69 @@
+"""The oracle strategy (beyond the paper): try both options, keep the faster.
+
+At each detection the oracle saves the simulation, executes the bypass to the end of
+the episode, restores, executes the removal to the end, and keeps the faster run,
+recursively for later detections (2^k runs for k boxes met). It knows the future no
+strategy can know: its total time is the lower bound the others are measured against
+(regret = total / oracle total). Only the chosen branch's planning is charged.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from namo_cli.strategies import Decision, Detection, plan_detour, propose_stock
+
+if TYPE_CHECKING:
+    from namo_cli.episode import EpisodeRecord, EpisodeRunner
+
+
+def _total(record: EpisodeRecord) -> float:
+    return record.total_s if record.success else math.inf
+
+
+@dataclass(frozen=True)
+class OracleStrategy:
+    """Executes both options of every decision in copies of the world; keeps the faster."""
+
+    name: str = "oracle"
+
+    def decide(self, detection: Detection, ctx: object) -> Decision:  # pragma: no cover
+        raise TypeError("the oracle drives the episode itself: use run_episode, which calls play")
+
+    def play(self, runner: EpisodeRunner) -> EpisodeRecord:
+        """Play the episode from the runner's current state; return the best record."""
+        detection = runner.advance()
+        if detection is None:
+            return runner.record
+        ctx = runner.context
+        options: list[Decision] = []
+        detour = plan_detour(detection, ctx)
+        if detour is not None:
+            options.append(
+                Decision("bypass", "oracle", detour.length_m / ctx.speed_mps, detour=detour)
+            )
+        stock = propose_stock(detection, ctx)
+        if stock is not None:
+            options.append(Decision("remove", "oracle", stock=stock))
+        if not options:
+            runner.apply(detection, Decision("fail", "neither a detour nor a stock region"))
+            return runner.record
+        index = len(runner.record.decisions)
+        snap = runner.snapshot()
+        best: EpisodeRecord | None = None
+        totals: dict[str, float] = {}
+        for option in options:
+            runner.restore(snap)
+            runner.apply(detection, option)
+            record = self.play(runner)
+            totals[option.action] = _total(record)
+            if best is None or _total(record) < _total(best):
+                best = record
+        runner.world.discard_state(snap[0])
+        assert best is not None
+        entry = best.decisions[index]
+        entry["reason"] = "oracle: faster in simulation"
+        entry["oracle_totals_s"] = totals
+        return best
