@@ -151,9 +151,41 @@ def train_cost() -> None:
 
 
 @app.command("benchmark")
-def benchmark() -> None:
-    """Run bypass, removal and ours on the evaluation scenes (Tables II and III)."""
-    _not_built("benchmark", 6)
+def benchmark(
+    ctx: typer.Context,
+    strategies: Annotated[
+        str, typer.Option("--strategies", help="Comma-separated: bypass,removal,ours,oracle.")
+    ] = "bypass,removal,ours",
+    envs: Annotated[
+        str | None,
+        typer.Option("--envs", help="Comma-separated scenes [default: a-f, or A-C realistic]."),
+    ] = None,
+    n: Annotated[int, typer.Option("--n", min=1, help="Episodes per env and strategy.")] = 100,
+    tier: Annotated[str, typer.Option("--tier", help="simple (Table II) | realistic.")] = "simple",
+    workers: Annotated[
+        int | None, typer.Option("--workers", min=1, help="Processes [default: CPU count].")
+    ] = None,
+    executor: Annotated[str, typer.Option("--executor", help="local | ray.")] = "local",
+    address: Annotated[
+        str | None, typer.Option("--address", help="Ray cluster address (with --executor ray).")
+    ] = None,
+) -> None:
+    """Run the strategies on the evaluation scenes, resumably (Tables II and III)."""
+    from stages import benchmark as stage
+
+    _print_summary(
+        _run_stage(
+            ctx,
+            stage.run,
+            strategies=strategies,
+            envs=envs,
+            n=n,
+            tier=tier,
+            workers=workers,
+            executor=executor,
+            address=address,
+        )
+    )
 
 
 @app.command("report")

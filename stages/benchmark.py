@@ -1,0 +1,204 @@
+"""Stage ``benchmark``: every strategy on the same seeded draws per environment (Tables II, III).
+
+Each finished episode is written at once as its own small JSON part under
+``artifacts/benchmark/parts/`` (atomically), so an interrupted benchmark loses at most
+the episodes in flight and a rerun resumes; the parts are then gathered into
+``episodes.parquet`` and the tables (``table2.md`` for the simple tier, ``table3.md``
+for the realistic one). Parts made with other parameters are not reused: each part
+carries the hash of the parameters that produced it.
+
+Executors: ``local`` (a process pool, ``--workers`` processes) or ``ray`` (Ray tasks on
+an existing cluster at ``--address``, or a local Ray instance), same rows, same resume.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from namo_cli.artifacts import ArtifactPaths, write_json, write_meta, write_parquet, write_text
+from namo_cli.bench import EpisodeTask, EpisodeWorker, episode_tasks, init_worker, run_in_worker
+from namo_cli.errors import NamoInputError
+from namo_cli.factory import make_proposer, make_strategy
+from namo_cli.params import Params
+from namo_cli.progress import progress_bar
+from namo_cli.scenes.registry import resolve_scene
+from namo_cli.strategies import strategy_names
+from namo_cli.tables import summarise, table_markdown
+
+STAGE = "benchmark"
+TIERS = ("simple", "realistic")
+DEFAULT_ENVS = {"simple": "a,b,c,d,e,f", "realistic": "A,B,C"}
+
+
+def params_hash(params: Params) -> str:
+    """Hash of the parameters an episode depends on (the master seed excluded)."""
+    data = params.to_dict()
+    data.pop("seed")
+    data.pop("maps", None)
+    text = json.dumps(data, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def parse_list(text: str, what: str, known: tuple[str, ...] | None = None) -> list[str]:
+    """``"a,b"`` -> ``["a", "b"]``, each checked against ``known`` when given."""
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise NamoInputError(f"--{what} is empty")
+    for item in items:
+        if known is not None and item not in known:
+            raise NamoInputError(f"unknown {what[:-1]} '{item}' (known: {', '.join(known)})")
+    return items
+
+
+def _part_path(paths: ArtifactPaths, task: EpisodeTask) -> Path:
+    return paths.stage_dir(STAGE) / "parts" / f"{task.key}.json"
+
+
+def _load_part(path: Path, phash: str) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None  # a torn or foreign file: the episode is rerun
+    return data["row"] if data.get("params_hash") == phash else None
+
+
+def run(
+    params: Params,
+    root: Path,
+    strategies: str = "bypass,removal,ours",
+    envs: str | None = None,
+    n: int = 100,
+    tier: str = "simple",
+    workers: int | None = None,
+    executor: str = "local",
+    address: str | None = None,
+) -> dict[str, Any]:
+    """Run the benchmark (resuming), then write episodes.parquet and the table.
+
+    Args:
+        params: Parameters.
+        root: Artifacts root.
+        strategies: Comma-separated strategies (bypass, removal, ours, oracle).
+        envs: Comma-separated scenes; the tier's paper environments when None.
+        n: Episodes (seeded start/goal draws) per environment and strategy.
+        tier: ``simple`` (Table II) or ``realistic`` (Table III).
+        workers: Worker processes for the local executor (the CPU count when None).
+        executor: ``local`` or ``ray``.
+        address: Ray cluster address (``ray`` only; a local instance when None).
+
+    Returns:
+        Summary: episodes run and reused, the table path, per-strategy success.
+    """
+    if tier not in TIERS:
+        raise NamoInputError(f"unknown tier '{tier}' (known: {', '.join(TIERS)})")
+    if tier == "realistic":
+        raise NamoInputError("the realistic tier is not built yet (tracked in issue #7)")
+    if executor not in ("local", "ray"):
+        raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
+    if n < 1:
+        raise NamoInputError("--n must be at least 1")
+    strategy_list = parse_list(strategies, "strategies", strategy_names())
+    env_list = parse_list(envs or DEFAULT_ENVS[tier], "envs")
+    for env in env_list:
+        resolve_scene(env)
+    # Fail fast on a missing artifact (a cost network, a policy) before any episode runs.
+    make_proposer(params, root)
+    for name in strategy_list:
+        make_strategy(name, params, root, tier)
+
+    paths = ArtifactPaths(root)
+    phash = params_hash(params)
+    tasks = episode_tasks(tier, env_list, strategy_list, n)
+    rows: dict[EpisodeTask, dict[str, Any]] = {}
+    for task in tasks:
+        part = _part_path(paths, task)
+        if part.exists() and (row := _load_part(part, phash)) is not None:
+            rows[task] = row
+    todo = [t for t in tasks if t not in rows]
+    reused = len(rows)
+
+    def keep(task: EpisodeTask, row: dict[str, Any]) -> None:
+        rows[task] = row
+        write_json(_part_path(paths, task), {"params_hash": phash, "row": row})
+
+    with progress_bar(f"benchmark ({tier})", total=len(tasks)) as advance:
+        advance(reused)
+        if executor == "ray":
+            from namo_cli.ray_executor import run_on_ray
+
+            for task, row in run_on_ray(params, root, todo, address):
+                keep(task, row)
+                advance(ok=sum(r["success"] for r in rows.values()))
+        elif (workers or 0) == 1 or len(todo) <= 1:
+            worker = EpisodeWorker(params, root)
+            for task in todo:
+                keep(task, worker.run(task))
+                advance()
+        else:
+            with ProcessPoolExecutor(
+                max_workers=workers, initializer=init_worker, initargs=(params, str(root))
+            ) as pool:
+                futures = {pool.submit(run_in_worker, t): t for t in todo}
+                for future in as_completed(futures):
+                    keep(futures[future], future.result())
+                    advance()
+
+    return write_outputs(params, root, tier, sorted(rows.items()), len(todo), reused)
+
+
+def write_outputs(
+    params: Params,
+    root: Path,
+    tier: str,
+    items: list[tuple[EpisodeTask, dict[str, Any]]],
+    ran: int,
+    reused: int,
+) -> dict[str, Any]:
+    """Gather the rows into episodes.parquet (all tiers) and write the tier's table."""
+    paths = ArtifactPaths(root)
+    out_dir = paths.stage_dir(STAGE)
+    episodes_path = out_dir / "episodes.parquet"
+    frame = pd.DataFrame([row for _task, row in items])
+    if episodes_path.exists():
+        # Keep the other tier's rows: one episodes.parquet holds both tables' episodes.
+        old = pd.read_parquet(episodes_path)
+        frame = pd.concat([old[old["tier"] != tier], frame], ignore_index=True)
+    write_parquet(episodes_path, frame)
+    summary = summarise(frame)
+    name = "table2.md" if tier == "simple" else "table3.md"
+    title = (
+        "Table II: average timings, pybullet tier"
+        if tier == "simple"
+        else "Table III: average total time, realistic tier"
+    )
+    table_path = out_dir / name
+    write_text(
+        table_path, table_markdown(summary, tier, title, "table2" if tier == "simple" else "table3")
+    )
+    write_parquet(out_dir / "summary.parquet", summary)
+    result = {
+        "tier": tier,
+        "episodes": len(items),
+        "ran": ran,
+        "reused": reused,
+        "table": str(table_path),
+        "success_rate": {
+            s: float(g["success"].mean())
+            for s, g in frame[frame["tier"] == tier].groupby("strategy")
+        },
+    }
+    write_meta(
+        paths,
+        STAGE,
+        {k: params.to_dict()[k] for k in ("robot", "sensing", "sim", "stock", "social", "grid")},
+        inputs=[],
+        outputs=[episodes_path, table_path],
+        summary=result,
+    )
+    return result
