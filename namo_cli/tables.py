@@ -37,6 +37,9 @@ def summarise(episodes: pd.DataFrame) -> pd.DataFrame:
     """One row per (tier, scene, strategy): means, stds, success, regret, agreement."""
     rows = []
     oracle = episodes[episodes["strategy"] == "oracle"].set_index(["tier", "scene", "seed"])
+    order = {name: k for k, name in enumerate(STRATEGY_LABELS)}
+    episodes = episodes.assign(_order=episodes["strategy"].map(order).fillna(len(order)))
+    episodes = episodes.sort_values(["tier", "scene", "_order", "seed"], kind="stable")
     for (tier, scene, strategy), group in episodes.groupby(
         ["tier", "scene", "strategy"], sort=False
     ):
