@@ -45,14 +45,16 @@ def params_hash(params: Params) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def parse_list(text: str, what: str, known: tuple[str, ...] | None = None) -> list[str]:
+def parse_list(
+    text: str, option: str, noun: str, known: tuple[str, ...] | None = None
+) -> list[str]:
     """``"a,b"`` -> ``["a", "b"]``, each checked against ``known`` when given."""
     items = [t.strip() for t in text.split(",") if t.strip()]
     if not items:
-        raise NamoInputError(f"--{what} is empty")
+        raise NamoInputError(f"--{option} is empty")
     for item in items:
         if known is not None and item not in known:
-            raise NamoInputError(f"unknown {what[:-1]} '{item}' (known: {', '.join(known)})")
+            raise NamoInputError(f"unknown {noun} '{item}' (known: {', '.join(known)})")
     return items
 
 
@@ -103,8 +105,8 @@ def run(
         raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
     if n < 1:
         raise NamoInputError("--n must be at least 1")
-    strategy_list = parse_list(strategies, "strategies", strategy_names())
-    env_list = parse_list(envs or DEFAULT_ENVS[tier], "envs")
+    strategy_list = parse_list(strategies, "strategies", "strategy", strategy_names())
+    env_list = parse_list(envs or DEFAULT_ENVS[tier], "envs", "scene")
     for env in env_list:
         resolve_scene(env)
     # Fail fast on a missing artifact (a cost network, a policy) before any episode runs.
