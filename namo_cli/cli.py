@@ -189,9 +189,11 @@ def benchmark(
 
 
 @app.command("report")
-def report() -> None:
+def report(ctx: typer.Context) -> None:
     """Write artifacts/report/report.md: every table beside the paper's, with figures."""
-    _not_built("report", 6)
+    from stages import report as stage
+
+    _print_summary(_run_stage(ctx, stage.run))
 
 
 @app.command("run")

@@ -216,3 +216,69 @@ def save_episode_picture(path: Path, scene: Scene, grid: SceneGrid, record: dict
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)
+
+
+STRATEGY_COLOURS = {
+    "bypass": "tab:orange",
+    "removal": "tab:green",
+    "ours": "tab:blue",
+    "oracle": "tab:gray",
+}
+
+
+def save_total_time_bars(path: Path, summary, tier: str) -> None:
+    """Bar chart of mean total time per environment and strategy, std as error bars.
+
+    Args:
+        path: PNG to write.
+        summary: :func:`namo_cli.tables.summarise` output.
+        tier: Which tier's rows to draw.
+    """
+    part = summary[summary["tier"] == tier]
+    envs = list(dict.fromkeys(part["scene"]))
+    strategies = list(dict.fromkeys(part["strategy"]))
+    width = 0.8 / max(len(strategies), 1)
+    fig, ax = plt.subplots(figsize=(1.2 + 1.1 * len(envs), 3.4), dpi=120)
+    for k, strategy in enumerate(strategies):
+        rows = part[part["strategy"] == strategy].set_index("scene").reindex(envs)
+        xs = np.arange(len(envs)) + (k - (len(strategies) - 1) / 2) * width
+        ax.bar(
+            xs,
+            rows["total_mean_s"],
+            width,
+            yerr=rows["total_std_s"],
+            capsize=2,
+            color=STRATEGY_COLOURS.get(strategy),
+            label=strategy,
+        )
+    ax.set_xticks(np.arange(len(envs)), envs)
+    ax.set_xlabel("environment")
+    ax.set_ylabel("total time [s]")
+    ax.legend(fontsize=7, ncol=len(strategies), loc="upper left")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+
+
+def save_strategy_panels(path: Path, scene: Scene, grid: SceneGrid, records: list[dict]) -> None:
+    """One panel per strategy on the same draw (paper Fig. 7)."""
+    aspect = scene.height_m / scene.width_m
+    n = len(records)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.2 * aspect + 1.2), dpi=110, squeeze=False)
+    for ax, record in zip(axes[0], records, strict=True):
+        draw_episode(ax, scene, grid, record)
+        status = f"{record['total_s']:.1f} s" if record["success"] else "failed"
+        ax.set_title(f"{record['strategy']}: {status}", fontsize=9)
+    legend: dict[str, object] = {}
+    for ax in axes[0]:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            legend.setdefault(label, handle)
+    fig.legend(
+        list(legend.values()), list(legend), loc="lower center", ncol=5, fontsize=7, frameon=False
+    )
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
