@@ -1,0 +1,29 @@
+"""`namo report`: the tables beside the paper's, with the figures next to report.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from namo_cli.errors import MissingArtifactError
+from namo_cli.params import Params
+from stages import benchmark, report
+
+
+def test_report_needs_the_benchmark(tmp_path: Path) -> None:
+    with pytest.raises(MissingArtifactError, match="run `namo benchmark`"):
+        report.run(Params(), tmp_path)
+
+
+def test_report_after_a_tiny_benchmark(tmp_path: Path) -> None:
+    benchmark.run(Params(), tmp_path, strategies="bypass,removal", envs="e,f", n=1, workers=2)
+    summary = report.run(Params(), tmp_path)
+    text = Path(summary["report"]).read_text()
+    assert "## Table II" in text
+    assert "| f | Priority removal |" in text and "21.0 ± 2.3" in text  # paper beside
+    assert "Not run yet: `namo train-stock`" in text  # a missing stage says what makes it
+    assert "Not run yet: `namo benchmark --tier realistic`" in text
+    for name in summary["figures"]:
+        assert (tmp_path / "report" / name).stat().st_size > 5_000
+        assert f"]({name})" in text
