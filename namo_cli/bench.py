@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from namo_cli.episode import run_episode
+from namo_cli.episode import run_episode, warm_up
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.params import Params
@@ -127,6 +127,7 @@ class EpisodeWorker:
         self._social: dict[str, np.ndarray] = {}
         self._strategies: dict[tuple[str, str], Any] = {}
         self._proposer = make_proposer(params, root)
+        warm_up(params)
 
     def run(self, task: EpisodeTask) -> dict[str, Any]:
         """Run one episode; return its row."""

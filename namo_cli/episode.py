@@ -414,3 +414,28 @@ def run_episode(
         )
         play = getattr(strategy, "play", None)
         return play(runner) if play is not None else runner.run(strategy)
+
+
+def warm_up(params: Params) -> None:
+    """Load the compiled planners once (numba caches, FFT plans, the PDDL planner).
+
+    The first call of a numba function loads (or compiles) its machine code; charging
+    that one-off cost to the first episode's planning time would be dishonest about
+    what a running robot pays per decision, so workers call this before timing.
+    """
+    from namo_cli.geometry.astar import shortest_path
+    from namo_cli.geometry.grid import GridSpec
+    from namo_cli.geometry.pathmap import dilated_path
+    from namo_cli.planning.motion import plan_pull
+    from namo_cli.planning.task import plan_removal
+
+    spec = GridSpec((48, 48), params.grid.resolution_m)
+    free = np.ones(spec.shape, dtype=bool)
+    path = shortest_path(free, (2, 2), (40, 40), spec.resolution_m)
+    assert path is not None
+    dilated_path(spec, path.cells, params.robot.radius_m)
+    visibility_from_ranges(np.full(8, 0.5), np.linspace(0, 6, 8), 0.6, 0.6, spec)
+    plan_pull(
+        ~free, spec, (0.3, 0.6), 0.0, (0.6, 0.6, 0.0), (0.2, 0.2), (0.6, 0.9), 0.1, window_m=1.0
+    )
+    plan_removal(["box"])

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from namo_cli.artifacts import ArtifactPaths, write_json
-from namo_cli.episode import run_episode
+from namo_cli.episode import run_episode, warm_up
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.figures import save_episode_picture
 from namo_cli.params import Params
@@ -35,6 +35,7 @@ def run(
     grid = validate_scene(the_scene, params.robot.radius_m, params.grid.resolution_m)
     the_strategy = make_strategy(strategy, params, root)
     proposer = make_proposer(params, root)
+    warm_up(params)
     record = run_episode(the_scene, the_strategy, seed, params, proposer, gui=gui).to_dict()
     picture = paths.run_picture(the_scene.name, strategy, seed)
     save_episode_picture(picture, the_scene, grid, record)
