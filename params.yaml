@@ -109,3 +109,38 @@ maps:                         # stage generate-maps
     box_size_max_m: 0.5
     clutter_max: 3
     boxes: 1
+
+cost:                         # removal-time estimator input (III-C, appendix C)
+  mask_px: 40                 # three 40 x 40 masks centred on the robot
+  mask_resolution_m: 0.225    # 9 x grid.resolution_m: the window is 9 m, robot, box, stock fit
+
+collect_costs:                # stage collect-costs: real removals in pybullet
+  n: 100                      # the paper: 100 samples
+  workers: 2
+  tier: simple
+  scenes: [train_1, train_2, train_3, train_4]   # never the evaluation environments
+  box_size_min_m: 0.3
+  box_size_max_m: 0.5
+  box_yaw_max_rad: 0.0
+  removal_budget_s: 60.0
+  stock_tolerance_m: 0.1
+  max_draws: 300
+
+train_cost:                   # stage train-cost (appendix C)
+  epochs: 500
+  lr: 0.001
+  batch_size: 16
+  weight_decay: 0.0
+  loss: mse
+  augment: true               # 8 rotations/flips of each sample; beyond the paper
+  test_fraction: 0.2          # 80/20 split by sample seed
+  cv_folds: 5
+  torch_threads: 1
+
+benchmark:                    # stage benchmark (Tables II and III)
+  n: 100                      # the paper: 100 test examples per environment
+  n_realistic: 10             # the paper's Gazebo tier: 10
+  envs: [a, b, c, d, e, f]
+  envs_realistic: [A, B, C]
+  strategies: [bypass, removal, ours, oracle]
+  workers: 0                  # 0 = the CPU count

@@ -154,16 +154,19 @@ def train_cost() -> None:
 def benchmark(
     ctx: typer.Context,
     strategies: Annotated[
-        str, typer.Option("--strategies", help="Comma-separated: bypass,removal,ours,oracle.")
-    ] = "bypass,removal,ours",
+        str | None,
+        typer.Option("--strategies", help="Comma-separated [benchmark.strategies]."),
+    ] = None,
     envs: Annotated[
         str | None,
-        typer.Option("--envs", help="Comma-separated scenes [default: a-f, or A-C realistic]."),
+        typer.Option("--envs", help="Comma-separated scenes [benchmark.envs(_realistic)]."),
     ] = None,
-    n: Annotated[int, typer.Option("--n", min=1, help="Episodes per env and strategy.")] = 100,
+    n: Annotated[
+        int | None, typer.Option("--n", min=1, help="Episodes per env and strategy [benchmark.n].")
+    ] = None,
     tier: Annotated[str, typer.Option("--tier", help="simple (Table II) | realistic.")] = "simple",
     workers: Annotated[
-        int | None, typer.Option("--workers", min=1, help="Processes [default: CPU count].")
+        int | None, typer.Option("--workers", min=1, help="Processes [benchmark.workers].")
     ] = None,
     executor: Annotated[str, typer.Option("--executor", help="local | ray.")] = "local",
     address: Annotated[

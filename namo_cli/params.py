@@ -211,8 +211,10 @@ class TrainStockParams:
     ent_coef: float = _p(0.01, "entropy bonus", ge=0)
     situations: int = _p(6000, "situations in the training bank", ge=1)
     training_scene_share: float = _p(
-        0.3, "share of situations drawn on Fig. 5's four training cases (rest: procedural)",
-        ge=0, le=1,
+        0.3,
+        "share of situations drawn on Fig. 5's four training cases (rest: procedural)",
+        ge=0,
+        le=1,
     )
     procedural_maps: int = _p(200, "procedural maps the training bank draws on", ge=0)
     validation_situations: int = _p(
@@ -274,6 +276,86 @@ class MapsParams:
 
 
 @dataclass(frozen=True)
+class CostParams:
+    """The removal-time estimator's input (III-C): three masks centred on the robot.
+
+    Window: 40 px x 0.225 m = 9 m, centred on the robot. The box centre is at most
+    detection range + half diagonal (2.0 + 0.35 m) from the robot, so a stock pose up to
+    ~1.8 m beyond it (box footprint included) still fits in the worst direction.
+    """
+
+    mask_px: int = _p(40, "side of the three cost masks [px] (40 in appendix C)", ge=8)
+    mask_resolution_m: float = _p(
+        0.225,
+        "cell side of the cost masks [m/px], a multiple of grid.resolution_m; 40 px x "
+        "0.225 m = 9 m, so robot, box (<= 2.35 m away) and stock pose always fit",
+        gt=0,
+    )
+
+
+@dataclass(frozen=True)
+class CollectCostsParams:
+    """Stage ``collect-costs``: real removals in pybullet -> the removal-time dataset."""
+
+    n: int = _p(100, "samples in the dataset (the paper: 100); a rerun with more continues", ge=1)
+    workers: int = _p(2, "parallel worker processes (each its own pybullet client)", ge=1)
+    tier: Literal["simple"] = _p("simple", "simulation tier of the samples")
+    scenes: tuple[str, ...] = _p(
+        ["train_1", "train_2", "train_3", "train_4"],
+        "scenes samples are drawn on (training layouts; never the evaluation ones)",
+    )
+    box_size_min_m: float = _p(0.3, "smallest side of the placed box [m]", gt=0)
+    box_size_max_m: float = _p(0.5, "largest side of the placed box [m]", gt=0)
+    box_yaw_max_rad: float = _p(0.0, "box yaw drawn in [0, this] [rad]", ge=0, le=1.5708)
+    removal_budget_s: float = _p(60.0, "simulated time after which a removal fails [s]", gt=0)
+    stock_tolerance_m: float = _p(
+        0.1, "a removal succeeds when the box rests this close to its stock pose [m]", gt=0
+    )
+    max_draws: int = _p(300, "attempts at drawing a usable situation per sample", ge=1)
+
+    def __post_init__(self) -> None:
+        if self.box_size_min_m > self.box_size_max_m:
+            raise ParamsError("collect_costs.box_size_min_m exceeds box_size_max_m")
+        if not self.scenes:
+            raise ParamsError("collect_costs.scenes must name at least one scene")
+
+
+@dataclass(frozen=True)
+class TrainCostParams:
+    """Stage ``train-cost``: the CNN removal-time estimator (III-C, appendix C)."""
+
+    epochs: int = _p(500, "training epochs (appendix C: 500)", ge=1)
+    lr: float = _p(1e-3, "Adam learning rate (appendix C: 0.001)", gt=0)
+    batch_size: int = _p(16, "minibatch size", ge=1)
+    weight_decay: float = _p(0.0, "Adam weight decay", ge=0)
+    loss: Literal["l1", "mse"] = _p("mse", "training loss on the normalised time")
+    augment: bool = _p(
+        True,
+        "train on the 8 rotations/flips of each sample (the grid planners are symmetric "
+        "under them); beyond the paper",
+    )
+    test_fraction: float = _p(
+        0.2, "held-out share, split by sample seed (paper: 20/100)", gt=0, lt=1
+    )
+    cv_folds: int = _p(5, "folds of the cross-validation (0 = none)", ge=0)
+    torch_threads: int = _p(1, "torch CPU threads during training", ge=1)
+
+
+@dataclass(frozen=True)
+class BenchmarkParams:
+    """Stage ``benchmark``: every strategy on the same seeded draws (Tables II and III)."""
+
+    n: int = _p(100, "episodes per environment and strategy, pybullet tier (paper: 100)", ge=1)
+    n_realistic: int = _p(10, "episodes per environment and strategy, realistic tier (10)", ge=1)
+    envs: tuple[str, ...] = _p(["a", "b", "c", "d", "e", "f"], "pybullet-tier environments")
+    envs_realistic: tuple[str, ...] = _p(["A", "B", "C"], "realistic-tier environments")
+    strategies: tuple[str, ...] = _p(
+        ["bypass", "removal", "ours", "oracle"], "strategies, in the tables' order"
+    )
+    workers: int = _p(0, "worker processes; 0 = the CPU count", ge=0)
+
+
+@dataclass(frozen=True)
 class Params:
     """All parameters, one section per concern or stage."""
 
@@ -287,6 +369,10 @@ class Params:
     stock: StockParams = field(default_factory=StockParams)
     train_stock: TrainStockParams = field(default_factory=TrainStockParams)
     eval_stock: EvalStockParams = field(default_factory=EvalStockParams)
+    cost: CostParams = field(default_factory=CostParams)
+    collect_costs: CollectCostsParams = field(default_factory=CollectCostsParams)
+    train_cost: TrainCostParams = field(default_factory=TrainCostParams)
+    benchmark: BenchmarkParams = field(default_factory=BenchmarkParams)
 
     def section(self, name: str) -> Any:
         """A section by name, e.g. ``params.section("robot")``."""

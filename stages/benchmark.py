@@ -33,7 +33,6 @@ from namo_cli.tables import summarise, table_markdown
 
 STAGE = "benchmark"
 TIERS = ("simple", "realistic")
-DEFAULT_ENVS = {"simple": "a,b,c,d,e,f", "realistic": "A,B,C"}
 
 
 def params_hash(params: Params) -> str:
@@ -73,9 +72,9 @@ def _load_part(path: Path, phash: str) -> dict[str, Any] | None:
 def run(
     params: Params,
     root: Path,
-    strategies: str = "bypass,removal,ours",
+    strategies: str | None = None,
     envs: str | None = None,
-    n: int = 100,
+    n: int | None = None,
     tier: str = "simple",
     workers: int | None = None,
     executor: str = "local",
@@ -86,11 +85,13 @@ def run(
     Args:
         params: Parameters.
         root: Artifacts root.
-        strategies: Comma-separated strategies (bypass, removal, ours, oracle).
-        envs: Comma-separated scenes; the tier's paper environments when None.
-        n: Episodes (seeded start/goal draws) per environment and strategy.
+        strategies: Comma-separated strategies; ``benchmark.strategies`` when None.
+        envs: Comma-separated scenes; ``benchmark.envs`` (or ``envs_realistic``) when None.
+        n: Episodes (seeded start/goal draws) per environment and strategy;
+            ``benchmark.n`` (or ``n_realistic``) when None.
         tier: ``simple`` (Table II) or ``realistic`` (Table III).
-        workers: Worker processes for the local executor (the CPU count when None).
+        workers: Worker processes for the local executor; ``benchmark.workers`` when None
+            (0 there: the CPU count).
         executor: ``local`` or ``ray``.
         address: Ray cluster address (``ray`` only; a local instance when None).
 
@@ -103,10 +104,18 @@ def run(
         raise NamoInputError("the realistic tier is not built yet (tracked in issue #7)")
     if executor not in ("local", "ray"):
         raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
+    bp = params.benchmark
+    if n is None:
+        n = bp.n if tier == "simple" else bp.n_realistic
     if n < 1:
         raise NamoInputError("--n must be at least 1")
-    strategy_list = parse_list(strategies, "strategies", "strategy", strategy_names())
-    env_list = parse_list(envs or DEFAULT_ENVS[tier], "envs", "scene")
+    if envs is None:
+        envs = ",".join(bp.envs if tier == "simple" else bp.envs_realistic)
+    workers = workers if workers is not None else (bp.workers or None)
+    strategy_list = parse_list(
+        strategies or ",".join(bp.strategies), "strategies", "strategy", strategy_names()
+    )
+    env_list = parse_list(envs, "envs", "scene")
     for env in env_list:
         resolve_scene(env)
     # Fail fast on a missing artifact (a cost network, a policy) before any episode runs.
