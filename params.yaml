@@ -3,6 +3,7 @@
 # meaning; `--set key=value` overrides one on the command line. Units are in the names.
 
 seed: 0                       # master seed; every stage derives its generators from it
+profile: paper                # the paper's budgets; `namo --profile quick ...` labels small ones
 
 grid:
   resolution_m: 0.025         # 80 px = 2 m, as in the paper (III-B)

@@ -64,6 +64,9 @@ STAGE_DIRS: dict[str, str] = {
     "benchmark": "benchmark",
     "report": "report",
     "run": "runs",
+    "collect-costs-realistic": "costs",
+    "train-cost-realistic": "costs",
+    "benchmark-realistic": "benchmark",
 }
 
 
@@ -124,17 +127,20 @@ def file_sha256(path: Path) -> str:
 def write_meta(
     paths: ArtifactPaths,
     stage: str,
-    params: dict[str, Any],
+    params: Any,
     inputs: list[Path],
     outputs: list[Path],
     summary: dict[str, Any],
 ) -> Path:
     """Record what a stage ran with: its parameters, input hashes, code version, time.
 
+    ``namo repro`` skips a stage whose record still matches (see :mod:`namo_cli.pipeline`).
+
     Args:
         paths: Artifact paths.
-        stage: Stage name as on the command line.
-        params: The parameter sections the stage read, as plain data.
+        stage: Pipeline stage id (the command, ``-realistic`` for that tier).
+        params: The :class:`~namo_cli.params.Params` it ran with (the sections the stage
+            reads are recorded), or plain data for a stage outside the pipeline.
         inputs: Input artifact files; each is hashed.
         outputs: Output files the stage wrote.
         summary: The stage's summary (counts, timings).
@@ -142,9 +148,15 @@ def write_meta(
     Returns:
         The path of the written ``meta.json``.
     """
+    from namo_cli.params import Params
+    from namo_cli.pipeline import STAGES, code_version, stage_params
+
+    if isinstance(params, Params):
+        params = stage_params(params, stage) if stage in STAGES else params.to_dict()
     meta = {
         "stage": stage,
-        "code_version": __version__,
+        "namo_version": __version__,
+        "code_version": code_version(),
         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "params": params,
         "inputs": {str(p.relative_to(paths.root)): file_sha256(p) for p in inputs},

@@ -360,6 +360,9 @@ class Params:
     """All parameters, one section per concern or stage."""
 
     seed: int = _p(0, "master seed; every stage derives its generators from it", ge=0)
+    profile: Literal["paper", "quick"] = _p(
+        "paper", "which budgets these are: 'paper' (the paper's scale) or 'quick' (small)"
+    )
     grid: GridParams = field(default_factory=GridParams)
     robot: RobotParams = field(default_factory=RobotParams)
     sensing: SensingParams = field(default_factory=SensingParams)
@@ -394,13 +397,51 @@ def _plain(obj: Any) -> Any:
 # --------------------------------------------------------------------------- loading
 
 
-def load_params(path: Path | None, overrides: list[str] | tuple[str, ...] = ()) -> Params:
-    """Load ``params.yaml`` (or the defaults when ``path`` is None) and apply ``--set``s.
+PROFILES: tuple[str, ...] = ("paper", "quick")
+
+
+def _read_yaml_mapping(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise ParamsError(f"parameter file {path} not found")
+    try:
+        loaded = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ParamsError(f"{path}: malformed YAML{where}") from exc
+    except UnicodeDecodeError as exc:
+        raise ParamsError(f"{path}: not a text file") from exc
+    if loaded is None:
+        return {}
+    if not isinstance(loaded, dict):
+        raise ParamsError(f"{path}: expected a mapping of sections at the top level")
+    return loaded
+
+
+def _merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def load_params(
+    path: Path | None,
+    overrides: list[str] | tuple[str, ...] = (),
+    profile: str | None = None,
+) -> Params:
+    """Load ``params.yaml`` (or the defaults), a profile on top, then the ``--set``s.
 
     Args:
         path: The YAML file; ``None`` uses the built-in defaults (the paper's values).
         overrides: ``key=value`` strings with dotted keys, e.g. ``robot.speed_mps=0.4``;
             the value is parsed as YAML (``0.4``, ``true``, ``[1, 2]``).
+        profile: ``paper`` (nothing changes) or ``quick``: the packaged
+            ``namo_cli/profiles/quick.yaml`` overrides (small budgets, NOT the paper's
+            scale; ``profile`` in the result says which).
 
     Returns:
         The validated, frozen parameters.
@@ -408,21 +449,14 @@ def load_params(path: Path | None, overrides: list[str] | tuple[str, ...] = ()) 
     Raises:
         ParamsError: One line naming the file or key at fault.
     """
-    data: dict[str, Any] = {}
-    if path is not None:
-        if not path.is_file():
-            raise ParamsError(f"parameter file {path} not found")
-        try:
-            loaded = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" at line {mark.line + 1}" if mark is not None else ""
-            raise ParamsError(f"{path}: malformed YAML{where}") from exc
-        if loaded is None:
-            loaded = {}
-        if not isinstance(loaded, dict):
-            raise ParamsError(f"{path}: expected a mapping of sections at the top level")
-        data = loaded
+    data: dict[str, Any] = {} if path is None else _read_yaml_mapping(path)
+    if profile is not None and profile != "paper":
+        if profile not in PROFILES:
+            raise ParamsError(f"unknown profile '{profile}' (known: {', '.join(PROFILES)})")
+        from importlib import resources
+
+        text = (resources.files("namo_cli") / "profiles" / f"{profile}.yaml").read_text("utf-8")
+        data = _merge(data, yaml.safe_load(text) or {})
     for item in overrides:
         _apply_override(data, item)
     return from_dict(Params, data)

@@ -26,6 +26,7 @@ from namo_cli.bench import EpisodeTask, EpisodeWorker, episode_tasks, init_worke
 from namo_cli.errors import NamoInputError
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.params import Params
+from namo_cli.pipeline import stage_id
 from namo_cli.progress import progress_bar
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.strategies import strategy_names
@@ -55,6 +56,17 @@ def parse_list(
         if known is not None and item not in known:
             raise NamoInputError(f"unknown {noun} '{item}' (known: {', '.join(known)})")
     return items
+
+
+def artifact_inputs(params: Params, root: Path, tier: str) -> list[Path]:
+    """Trained artifacts the strategies load: the cost network and, for ``rl``, the policy."""
+    paths = ArtifactPaths(root)
+    costs = paths.stage_dir("train-cost")
+    found = sorted(costs.glob("cost_net*.pt")) if costs.exists() else []
+    if params.stock.proposer == "rl":
+        stock = paths.stage_dir("train-stock")
+        found += sorted(stock.rglob("policy_*.zip")) if stock.exists() else []
+    return found
 
 
 def _part_path(paths: ArtifactPaths, task: EpisodeTask) -> Path:
@@ -206,9 +218,9 @@ def write_outputs(
     }
     write_meta(
         paths,
-        STAGE,
-        {k: params.to_dict()[k] for k in ("robot", "sensing", "sim", "stock", "social", "grid")},
-        inputs=[],
+        stage_id(STAGE, tier),
+        params,
+        inputs=[p for p in artifact_inputs(params, root, tier) if p.exists()],
         outputs=[episodes_path, table_path],
         summary=result,
     )

@@ -39,7 +39,13 @@ def collect_scenes(params: Params, extra_scenes: list[str], random_count: int) -
     scenes += [resolve_scene(ref) for ref in extra_scenes]
     rng = np.random.default_rng([params.seed, 0x6D617073])  # "maps": a stream of its own
     scenes += [
-        generate_scene(rng, params.maps.procedural, name=f"proc_{i:03d}")
+        generate_scene(
+            rng,
+            params.maps.procedural,
+            name=f"proc_{i:03d}",
+            robot_radius_m=params.robot.radius_m,
+            resolution_m=params.grid.resolution_m,
+        )
         for i in range(random_count)
     ]
     seen: set[str] = set()
@@ -99,20 +105,12 @@ def run(
     for scene in all_scenes:
         kinds[scene.kind] = kinds.get(scene.kind, 0) + 1
     outputs = [paths.maps_parquet] + [paths.map_preview(s.name) for s in all_scenes]
-    summary = {"maps": len(all_scenes), "kinds": kinds, "parquet": str(paths.maps_parquet)}
-    write_meta(
-        paths,
-        STAGE,
-        {
-            "seed": params.seed,
-            "grid": params.to_dict()["grid"],
-            "robot": params.to_dict()["robot"],
-            "maps": params.to_dict()["maps"],
-            "extra_scenes": list(scenes or []),
-            "random_count": count,
-        },
-        inputs=[],
-        outputs=outputs,
-        summary=summary,
-    )
+    summary = {
+        "maps": len(all_scenes),
+        "kinds": kinds,
+        "parquet": str(paths.maps_parquet),
+        "extra_scenes": list(scenes or []),
+        "random_count": count,
+    }
+    write_meta(paths, STAGE, params, inputs=[], outputs=outputs, summary=summary)
     return summary

@@ -181,5 +181,13 @@ def run(params: Params, root: Path) -> dict[str, Any]:
     report = out / "report.md"
     write_text(report, "\n".join(lines) + "\n")
     result = {"report": str(report), "figures": figures + footprints}
-    write_meta(paths, STAGE, {}, inputs=[episodes_path], outputs=[report], summary=result)
+    inputs = [
+        episodes_path,
+        *(
+            p
+            for p in (table1, *sorted(paths.stage_dir("train-cost").glob("metrics*.json")))
+            if p.exists()
+        ),
+    ]
+    write_meta(paths, STAGE, params, inputs=inputs, outputs=[report], summary=result)
     return result

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import zoom
 
 from namo_cli.errors import SceneError
 from namo_cli.geometry.grid import GridSpec, rasterize_aabb, rasterize_rectangle
@@ -56,16 +55,18 @@ def rect_mask(spec: GridSpec, rect: Rect) -> np.ndarray:
 
 
 def _resample_occupancy(image: OccupancyImage, spec: GridSpec) -> np.ndarray:
-    """Nearest-neighbour resampling of a real map onto ``spec``; outside the image is free."""
-    factor = image.resolution_m / spec.resolution_m
-    resampled = zoom(image.occupied.astype(np.uint8), factor, order=0).astype(bool)
+    """A real map on ``spec``: each cell takes the image pixel under its centre.
+
+    Sampling at cell centres keeps every pixel at its world place for any ratio of
+    resolutions; outside the image is free (the scene's bounds are walls anyway).
+    """
+    xs, ys = spec.cell_centres()
+    cols = np.floor((xs - image.origin_x_m) / image.resolution_m).astype(np.int64)
+    rows = np.floor((ys - image.origin_y_m) / image.resolution_m).astype(np.int64)
+    h, w = image.occupied.shape
+    inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
     out = np.zeros(spec.shape, dtype=bool)
-    row0, col0 = spec.world_to_cell(image.origin_x_m + 1e-9, image.origin_y_m + 1e-9)
-    h, w = resampled.shape
-    r0, c0 = max(row0, 0), max(col0, 0)
-    r1, c1 = min(row0 + h, spec.shape[0]), min(col0 + w, spec.shape[1])
-    if r0 < r1 and c0 < c1:
-        out[r0:r1, c0:c1] = resampled[r0 - row0 : r1 - row0, c0 - col0 : c1 - col0]
+    out[inside] = image.occupied[rows[inside], cols[inside]]
     return out
 
 

@@ -20,7 +20,8 @@ plan through space nobody has seen, so :class:`OccupancyImage.occupied` is "not 
 Image row 0 is the top of the picture (highest y); the grid convention
 (``geometry/grid.py``) puts row 0 at the lowest y, so rows are flipped on reading.
 A non-zero origin yaw is rejected: a rotated map would not stay axis-aligned on the
-scene's grid (map_server's own consumers mostly ignore it too).
+scene's grid (map_server's own consumers mostly ignore it too). The origin places the
+map in the scene's world ``[0, W] x [0, H]``; what falls outside it is cut off.
 """
 
 from __future__ import annotations
@@ -73,21 +74,29 @@ def _read_pixels(image_path: Path, where: str) -> np.ndarray:
     return values
 
 
-def _obstacle_mask(
+def classify_pixels(
     values: np.ndarray, mode: str, negate: bool, occupied_thresh: float, free_thresh: float
-) -> np.ndarray:
-    """``(H, W) bool``: occupied or unknown (i.e. not free) cells, in image row order."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """map_server's reading of grey values: which cells are occupied, which are free.
+
+    Args:
+        values: ``(H, W)`` grey values 0..255 (in ``raw`` mode: occupancy percent 0..100,
+            above 100 unknown).
+        mode: ``trinary``, ``scale`` or ``raw``.
+        negate: Whether white means occupied.
+        occupied_thresh: Occupied when the occupancy probability exceeds this.
+        free_thresh: Free when the probability is below this.
+
+    Returns:
+        ``(occupied, free)``, two ``(H, W) bool``; cells in neither are unknown (in
+        ``scale`` mode: of intermediate probability).
+    """
     if mode == "raw":
-        unknown = values > 100.0
+        known = values <= 100.0
         p = np.clip(values, 0.0, 100.0) / 100.0
-        return unknown | (p >= free_thresh)
+        return known & (p > occupied_thresh), known & (p < free_thresh)
     p = values / 255.0 if negate else (255.0 - values) / 255.0
-    occupied = p > occupied_thresh
-    free = p < free_thresh
-    if mode == "scale":
-        # Intermediate cells carry a probability in scale mode; still not known free.
-        return occupied | ~free
-    return ~free
+    return p > occupied_thresh, p < free_thresh
 
 
 def load_ros_map(yaml_path: Path) -> OccupancyImage:
@@ -154,9 +163,10 @@ def load_ros_map(yaml_path: Path) -> OccupancyImage:
     if not image_path.is_absolute():
         image_path = yaml_path.parent / image_path
     values = _read_pixels(image_path, where)
-    mask = _obstacle_mask(values, mode, bool(negate), occupied_thresh, free_thresh)
+    _occupied, free = classify_pixels(values, mode, bool(negate), occupied_thresh, free_thresh)
+    # Unknown (and, in scale mode, uncertain) cells are obstacles for planning.
     return OccupancyImage(
-        occupied=np.ascontiguousarray(mask[::-1]),
+        occupied=np.ascontiguousarray(~free[::-1]),
         resolution_m=resolution,
         origin_x_m=float(origin[0]),
         origin_y_m=float(origin[1]),

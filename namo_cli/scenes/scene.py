@@ -279,7 +279,8 @@ def scene_from_dict(data: Any, source: str = "scene", base_dir: Path | None = No
         map_path = Path(ref)
         if not map_path.is_absolute() and base_dir is not None:
             map_path = base_dir / map_path
-        static_map = load_ros_map(map_path)
+        # Absolute, so that the scene written back (maps.parquet) finds its map anywhere.
+        static_map = load_ros_map(map_path.resolve())
     properties = data.get("properties") or {}
     if not isinstance(properties, dict):
         raise SceneError(f"{source}: properties must be a mapping")

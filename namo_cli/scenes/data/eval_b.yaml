@@ -11,27 +11,26 @@ description: >-
   west end. The box blocks the service passage; the detour loops round the whole office
   block (more than twice the shortest path). An alcove opens off the passage beside the
   box, visible on the way up.
-size_m: [8, 6]
+size_m: [8.0, 6.0]
 static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
-  - [1, 1, 7, 1.1]  # south wall of the office block
-  - [1, 4.9, 3.6, 5]  # north wall of the office block (meeting-room door)
-  - [4.5, 4.9, 7, 5]
-  - [1, 1, 1.1, 2.2]  # west wall of the block, alcove opening y 2.2-3.2
-  - [1, 3.2, 1.1, 5]
-  - [6.9, 1, 7, 1.5]  # east wall of the block, store-room door
-  - [6.9, 2.4, 7, 5]
+  - [1.0, 1.0, 7.0, 1.1]  # south wall of the office block
+  - [1.0, 4.9, 3.6, 5.0]  # north wall of the office block (meeting-room door)
+  - [4.5, 4.9, 7.0, 5.0]
+  - [1.0, 1.0, 1.1, 2.2]  # west wall of the block, alcove opening y 2.2-3.2
+  - [1.0, 3.2, 1.1, 5.0]
+  - [6.9, 1.0, 7.0, 1.5]  # east wall of the block, store-room door
+  - [6.9, 2.4, 7.0, 5.0]
   - [1.1, 2.1, 2.3, 2.2]  # alcove walls
-  - [1.1, 3.2, 2.3, 3.3]  # wall
+  - [1.1, 3.2, 2.3, 3.3]
   - [2.2, 2.1, 2.3, 3.3]
-  - [2.3, 1.1, 2.4, 2.8]  # store room / meeting room walls
-  - [2.3, 2.8, 6.9, 2.9]  # wall
-  - [3, 1.1, 4.2, 1.6]  # shelf in the store room
-  - [3.2, 3.5, 5, 4.2]  # meeting table
+  - [2.3, 2.8, 6.9, 2.9]  # wall between the store room and the meeting room
+  - [3.0, 1.1, 4.2, 1.6]  # shelf in the store room
+  - [3.2, 3.5, 5.0, 4.2]  # meeting table
   - [1.1, 3.5, 1.6, 4.8]  # cupboards
 boxes:
-  - {name: box1, center_m: [0.5, 3.3], size_m: [0.4, 0.4], yaw_rad: 0, mass_kg: 5}
-start_region: [1, 0.15, 1.8, 0.85]
-goal_region: [1, 5.15, 1.8, 5.85]
+  - {name: box1, center_m: [0.5, 3.3], size_m: [0.4, 0.4], yaw_rad: 0.0, mass_kg: 5.0}
+start_region: [1.0, 0.15, 1.8, 0.85]
+goal_region: [1.0, 5.15, 1.8, 5.85]
 properties:  # design intent, checked by tests/unit/test_scene_files.py
   detour: long
   expected: removal

@@ -10,7 +10,7 @@ description: >-
   the west corridor. The box stands in the west corridor between the start and that door,
   so the detour goes the other way round the whole courtyard. A lift lobby opens off the
   west corridor just before the box.
-size_m: [8, 6]
+size_m: [8.0, 6.0]
 static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
   - [1.2, 1.2, 6.8, 1.3]  # courtyard block, south wall
   - [1.2, 4.7, 6.8, 4.8]  # courtyard block, north wall
@@ -18,17 +18,16 @@ static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
   - [1.2, 2.5, 1.3, 3.3]
   - [1.2, 4.2, 1.3, 4.8]
   - [6.7, 1.2, 6.8, 4.8]  # courtyard block, east wall
-  - [1.3, 2.6, 2.4, 2.7]  # lift lobby
-  - [2.3, 1.3, 2.4, 2.7]  # wall
-  - [1.3, 1.3, 2.3, 1.5]  # lift doors
-  - [1.3, 3, 3.6, 3.1]  # goal office walls
-  - [3.5, 3, 3.6, 4.7]  # wall
-  - [2.5, 4, 3.4, 4.7]  # desk in the goal office
-  - [3.6, 1.3, 6.6, 4.6]  # courtyard (no access)
-  - [2.4, 1.3, 3.5, 2.9]  # plant room
+  - [1.3, 2.5, 3.6, 2.6]  # lift lobby ceiling / goal office floor
+  - [2.3, 1.3, 2.4, 2.5]  # lift lobby back wall
+  - [2.1, 1.6, 2.3, 2.4]  # lift doors
+  - [2.4, 1.3, 3.6, 2.5]  # plant room (no access)
+  - [3.5, 2.6, 3.6, 4.7]  # goal office, east wall
+  - [2.5, 4.0, 3.5, 4.7]  # desk in the goal office
+  - [3.6, 1.3, 6.7, 4.7]  # courtyard (open air, no access)
 boxes:
-  - {name: box1, center_m: [0.6, 2.75], size_m: [0.4, 0.4], yaw_rad: 0, mass_kg: 5}
-start_region: [2.7, 0.2, 3.5, 1]
+  - {name: box1, center_m: [0.6, 2.75], size_m: [0.4, 0.4], yaw_rad: 0.0, mass_kg: 5.0}
+start_region: [2.7, 0.2, 3.5, 1.0]
 goal_region: [1.6, 3.2, 2.4, 3.9]
 properties:  # design intent, checked by tests/unit/test_scene_files.py
   detour: long

@@ -11,7 +11,7 @@ description: >-
   The start office opens onto the south corridor and the goal office onto the north one,
   both near the west end; the box stands in the west passage, so the detour runs the
   length of the floor and back. A recess opens off the passage just before the box.
-size_m: [16, 10]
+size_m: [16.0, 10.0]
 static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
   - [1.1, 1.2, 4.4, 1.3]  # south corridor, north wall (start-office door)
   - [5.4, 1.2, 14.6, 1.3]
@@ -23,18 +23,18 @@ static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
   - [14.5, 5.6, 14.6, 8.8]
   - [1.2, 1.3, 2.5, 3.6]  # stairwell
   - [1.2, 3.6, 2.6, 3.7]  # recess
-  - [1.2, 4.8, 2.6, 4.9]  # wall
+  - [1.2, 4.8, 2.6, 4.9]
   - [2.5, 3.6, 2.6, 4.9]
   - [1.2, 4.9, 2.5, 8.7]  # archive
   - [2.5, 1.3, 2.6, 8.7]  # office block, west wall
   - [6.4, 1.3, 6.5, 4.5]  # office block, east wall (meeting-room door)
   - [6.4, 5.5, 6.5, 8.7]
-  - [2.6, 4, 6.4, 4.1]  # start office, north wall
-  - [2.6, 5.9, 6.4, 6]  # goal office, south wall
+  - [2.6, 4.0, 6.4, 4.1]  # start office, north wall
+  - [2.6, 5.9, 6.4, 6.0]  # goal office, south wall
   - [2.6, 1.3, 3.8, 2.1]  # desks
-  - [5.6, 2.4, 6.4, 3.9]  # block
+  - [5.6, 2.4, 6.4, 3.9]
   - [2.6, 7.9, 3.8, 8.7]
-  - [5.6, 6, 6.4, 7.5]
+  - [5.6, 6.0, 6.4, 7.5]
   - [3.4, 4.6, 5.4, 5.4]  # meeting table
   - [6.5, 4.3, 7.6, 4.4]  # central corridor, south wall (office doors)
   - [8.5, 4.3, 11.6, 4.4]
@@ -43,15 +43,15 @@ static:  # axis-aligned rectangles [x_min, y_min, x_max, y_max] [m]
   - [9.3, 5.6, 12.4, 5.7]
   - [13.3, 5.6, 14.5, 5.7]
   - [10.2, 1.3, 10.3, 4.3]  # office partitions
-  - [10.2, 5.7, 10.3, 8.7]  # wall
-  - [7, 1.3, 9.2, 2.1]  # desks
-  - [11.2, 1.3, 13.6, 2.1]  # block
-  - [7, 7.9, 9.8, 8.6]
+  - [10.2, 5.7, 10.3, 8.7]
+  - [7.0, 1.3, 9.2, 2.1]  # desks
+  - [11.2, 1.3, 13.6, 2.1]
+  - [7.0, 7.9, 9.8, 8.6]
   - [10.8, 7.9, 12.2, 8.6]
-  - [15.4, 2.2, 16, 4.2]  # lockers
-  - [15.4, 6, 16, 8]  # block
+  - [15.4, 2.2, 16.0, 4.2]  # lockers
+  - [15.4, 6.0, 16.0, 8.0]
 boxes:
-  - {name: box1, center_m: [0.55, 5.3], size_m: [0.45, 0.45], yaw_rad: 0, mass_kg: 5}
+  - {name: box1, center_m: [0.55, 5.3], size_m: [0.45, 0.45], yaw_rad: 0.0, mass_kg: 5.0}
 start_region: [4.2, 2.8, 5.2, 3.8]
 goal_region: [4.2, 6.1, 5.2, 7.1]
 properties:  # design intent, checked by tests/unit/test_scene_files.py
