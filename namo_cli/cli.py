@@ -35,12 +35,13 @@ class Context:
     overrides: tuple[str, ...]
     artifacts: Path
     seed: int | None
+    profile: str | None
 
     def params(self) -> Params:
         overrides = self.overrides
         if self.seed is not None:
             overrides = (*overrides, f"seed={self.seed}")
-        return load_params(self.params_path, overrides)
+        return load_params(self.params_path, overrides, self.profile)
 
 
 def _fail(message: str) -> None:
@@ -93,13 +94,20 @@ def main_options(
         Path, typer.Option("--artifacts", help="Root directory of every artifact.")
     ] = Path("artifacts"),
     seed: Annotated[int | None, typer.Option("--seed", help="Master seed (params: seed).")] = None,
+    profile: Annotated[
+        str | None,
+        typer.Option(
+            "--profile",
+            help="paper (params.yaml as is) | quick (small budgets, NOT the paper's scale).",
+        ),
+    ] = None,
 ) -> None:
     """Global options, shared by every stage."""
     # An explicit --params must exist; without one, ./params.yaml is used when present.
     params_path = params
     if params_path is None and Path("params.yaml").is_file():
         params_path = Path("params.yaml")
-    ctx.obj = Context(params_path, tuple(set_ or ()), artifacts, seed)
+    ctx.obj = Context(params_path, tuple(set_ or ()), artifacts, seed, profile)
 
 
 @app.command("generate-maps")
@@ -230,11 +238,38 @@ def run_episode(
 
 
 @app.command("repro")
-def repro(ctx: typer.Context) -> None:
-    """Run every built stage in order (at this milestone: generate-maps)."""
+def repro(
+    ctx: typer.Context,
+    force: Annotated[
+        list[str] | None,
+        typer.Option("--force", help="Rerun this stage and what depends on it (repeatable)."),
+    ] = None,
+) -> None:
+    """Run every stage in order, skipping the up-to-date ones (see `namo status`)."""
     from stages import repro as stage
 
-    _print_summary(_run_stage(ctx, stage.run))
+    result = _run_stage(ctx, stage.run, force=force)
+    for name, info in result["stages"].items():
+        extra = f" ({info['why']})" if info.get("why") else ""
+        secs = f" in {info['seconds']} s" if "seconds" in info else ""
+        typer.echo(f"{name:26s} {info['status']}{secs}{extra}")
+    if result["profile"] != "paper":
+        typer.echo(f"profile: {result['profile']} (small budgets, NOT the paper's scale)")
+
+
+@app.command("status")
+def status(ctx: typer.Context) -> None:
+    """List each stage as up to date, stale (and why) or missing."""
+    from stages import repro as stage
+
+    c = _context(ctx)
+    try:
+        rows = stage.status(c.params(), c.artifacts)
+    except NamoInputError as exc:
+        _fail(str(exc))
+    for row in rows:
+        why = f"  ({row['why']})" if row["why"] else ""
+        typer.echo(f"{row['stage']:26s} {row['status']}{why}")
 
 
 @app.command("params")

@@ -128,13 +128,8 @@ PIPELINE: tuple[Stage, ...] = (
         "report",
         "report",
         (),
-        after=(
-            "eval-stock",
-            "train-cost",
-            "benchmark",
-            "train-cost-realistic",
-            "benchmark-realistic",
-        ),
+        # Only the benchmark is needed; the report says which other stage has not run.
+        after=("benchmark",),
     ),
 )
 

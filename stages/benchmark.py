@@ -23,7 +23,7 @@ import pandas as pd
 
 from namo_cli.artifacts import ArtifactPaths, write_json, write_meta, write_parquet, write_text
 from namo_cli.bench import EpisodeTask, EpisodeWorker, episode_tasks, init_worker, run_in_worker
-from namo_cli.errors import NamoInputError
+from namo_cli.errors import NamoInputError, NotBuiltYetError
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.params import Params
 from namo_cli.pipeline import stage_id
@@ -113,7 +113,7 @@ def run(
     if tier not in TIERS:
         raise NamoInputError(f"unknown tier '{tier}' (known: {', '.join(TIERS)})")
     if tier == "realistic":
-        raise NamoInputError("the realistic tier is not built yet (tracked in issue #7)")
+        raise NotBuiltYetError("the realistic tier is not built yet (tracked in issue #7)")
     if executor not in ("local", "ray"):
         raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
     bp = params.benchmark
