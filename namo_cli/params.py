@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -552,6 +553,8 @@ def _coerce(key: str, hint: Any, value: Any) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParamsError(f"parameter '{key}' must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ParamsError(f"parameter '{key}' must be finite, got {value!r}")
         return float(value)
     if hint is str:
         if not isinstance(value, str):

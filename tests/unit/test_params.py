@@ -60,6 +60,7 @@ def test_int_is_accepted_for_float() -> None:
         ("robot: {radius_m: 0.3\n", "malformed YAML"),
         ("- 1\n- 2\n", "expected a mapping of sections"),
         ("seed: true\n", "'seed' must be an integer"),
+        ("robot:\n  speed_mps: .inf\n", "'robot.speed_mps' must be finite"),
     ],
 )
 def test_bad_files_name_the_key(tmp_path: Path, text: str, needle: str) -> None:
