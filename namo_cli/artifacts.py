@@ -83,6 +83,9 @@ def atomic_path(path: Path) -> Iterator[Path]:
     try:
         yield tmp
         os.replace(tmp, path)
+        # A killed process (SIGKILL) cannot clean up: a later good write does.
+        for stale in path.parent.glob(f".{path.name}.*.tmp"):
+            stale.unlink(missing_ok=True)
     finally:
         if tmp.exists():
             tmp.unlink()
