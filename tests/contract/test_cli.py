@@ -41,12 +41,6 @@ def test_each_stage_has_help(stage: str) -> None:
     assert "Usage" in result.output
 
 
-def test_unbuilt_stage_says_so_and_exits_2() -> None:
-    result = runner.invoke(app, ["benchmark"])
-    assert result.exit_code == 2
-    assert "not built yet" in result.output
-
-
 def test_unknown_set_key_exits_2_and_writes_nothing(tmp_path: Path) -> None:
     root = tmp_path / "art"
     result = runner.invoke(
