@@ -68,24 +68,27 @@ train_stock:                  # stage train-stock (appendix B; PPO of SB3 / sb3-
   validation_situations: 200  # held-out procedural, for the curve
   validate_every_steps: 50000
   checkpoint_every_steps: 100000
-  torch_threads: 2
+  torch_threads: 1            # per training process
+  jobs: 2                     # policies trained at once, one process each
   paper:                      # appendix B as printed
     algorithm: ppo
     encoder: paper            # Conv(5,2,16)+pool, Conv(3,2,32)+pool, FC 64, head 4
     features_dim: 64
-    share_features_extractor: false   # two networks, one per learning rate
+    share_features_extractor: true    # one encoder (actor's lr); value head at critic_lr
     step_px: null             # = stock.step_px (2 px)
     feasible_only: false
+    mask_revisits: false
     steps: 700000
     actor_lr: 0.0003
     critic_lr: 0.001
   improved:                   # what ../shared/notes/stock-rl.md points to
     algorithm: maskable_ppo   # refused moves masked in training and at inference
-    encoder: improved         # strided convs, no pooling: 10x10 grid of 8 px cells
-    features_dim: 256
+    encoder: improved         # 4 px patchify + strided conv, no pooling: 10x10 cells of 8 px
+    features_dim: 128
     share_features_extractor: true
     step_px: 4
     feasible_only: true
+    mask_revisits: true       # nor moves back to a visited pose: no cycles
     steps: 700000
     actor_lr: 0.0003
     critic_lr: 0.001
@@ -130,10 +133,11 @@ collect_costs:                # stage collect-costs: real removals in pybullet
 train_cost:                   # stage train-cost (appendix C)
   epochs: 500
   lr: 0.001
-  batch_size: 16
+  batch_size: 8
   weight_decay: 0.0
-  loss: mse
+  loss: l1                    # d_abs is what is judged
   augment: true               # 8 rotations/flips of each sample; beyond the paper
+  tta: false                  # true: mean over the 8 rotations/flips (~3x slower)
   test_fraction: 0.2          # 80/20 split by sample seed
   cv_folds: 5
   torch_threads: 1
@@ -145,3 +149,33 @@ benchmark:                    # stage benchmark (Tables II and III)
   envs_realistic: [A, B, C]
   strategies: [bypass, removal, ours, oracle]
   workers: 0                  # 0 = the CPU count
+
+realistic:                    # the realistic tier (IV-B: Gazebo + Jackal); each noise 0 = off
+  radius_m: 0.25              # Jackal 0.51 x 0.43 m: its length as the disc's diameter
+  speed_mps: 0.5
+  accel_mps2: 1.0
+  yaw_rate_radps: 1.5
+  yaw_accel_radps2: 3.0
+  turn_efficiency: 0.6        # skid-steer: share of the commanded yaw rate (Husky: 0.31-0.37)
+  lidar_range_std_m: 0.02
+  localisation_drift_m: 0.02  # bounded random walk (Ornstein-Uhlenbeck) per axis
+  localisation_drift_rad: 0.015
+  localisation_drift_tau_s: 10.0
+  localisation_jitter_m: 0.01
+  localisation_jitter_rad: 0.005
+  localisation_rate_hz: 10.0
+  box_pose_std_m: 0.02        # ARTag-like box-pose estimate
+  box_yaw_std_rad: 0.03
+  command_noise: 0.1          # relative, on executed v and omega
+  command_noise_tau_s: 0.5
+  load_failure_prob: 0.1      # per load attempt
+  slip_prob: 0.1              # per pull
+  grasp_tolerance_m: 0.05
+  max_load_attempts: 3
+  forced_load_failures: 0     # tests and demos: the first k load attempts fail
+  forced_slips: 0             # tests and demos: the first k pulls slip halfway
+  slip_scatter_m: 0.05
+  pregrasp_m: 0.3
+  planning_margin_m: 0.04     # localisation error needs more room than the simple tier's 0.03
+  max_replans: 3
+  decision_margin_m: 0.04     # stock poses and detours leave this much more room

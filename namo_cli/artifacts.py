@@ -82,6 +82,10 @@ def atomic_path(path: Path) -> Iterator[Path]:
     tmp = Path(tmp_name)
     try:
         yield tmp
+        # mkstemp makes 0600 files; artifacts get the usual permissions (umask applies).
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
         # A killed process (SIGKILL) cannot clean up: a later good write does.
         for stale in path.parent.glob(f".{path.name}.*.tmp"):

@@ -80,8 +80,8 @@ def main_options(
         Path | None,
         typer.Option(
             "--params",
-            help="Parameter file [default: ./params.yaml if present, else the built-in "
-            "defaults, which equal the shipped params.yaml].",
+            help="Parameter file (default: ./params.yaml if present, else the built-in "
+            "defaults, which equal the shipped params.yaml).",
         ),
     ] = None,
     set_: Annotated[
@@ -146,16 +146,56 @@ def eval_stock() -> None:
     _not_built("eval-stock", 4)
 
 
+_TIER_HELP = "simple | realistic (params: collect_costs.tier)."
+
+
+def _tier_override(ctx: typer.Context, tier: str | None) -> None:
+    """``--tier X`` is ``--set collect_costs.tier=X``: the dataset and the network per tier."""
+    if tier is not None:
+        c = _context(ctx)
+        ctx.obj = Context(
+            c.params_path,
+            (*c.overrides, f"collect_costs.tier={tier}"),
+            c.artifacts,
+            c.seed,
+            c.profile,
+        )
+
+
 @app.command("collect-costs")
-def collect_costs() -> None:
-    """Run real removals in pybullet into the removal-time dataset."""
-    _not_built("collect-costs", 5)
+def collect_costs(
+    ctx: typer.Context,
+    n: Annotated[
+        int | None,
+        typer.Option("--n", min=1, help="Samples wanted in the dataset (params: collect_costs.n)."),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", min=1, help="Processes (params: collect_costs.workers)."),
+    ] = None,
+    tier: Annotated[str | None, typer.Option("--tier", help=_TIER_HELP)] = None,
+) -> None:
+    """Run real removals in pybullet into the removal-time dataset (resumable)."""
+    from stages import collect_costs as stage
+
+    _tier_override(ctx, tier)
+    _print_summary(_run_stage(ctx, stage.run, n=n, workers=workers))
 
 
 @app.command("train-cost")
-def train_cost() -> None:
-    """Train the CNN removal-time estimator (D_abs vs D_avg)."""
-    _not_built("train-cost", 5)
+def train_cost(
+    ctx: typer.Context,
+    epochs: Annotated[
+        int | None,
+        typer.Option("--epochs", min=1, help="Training epochs (params: train_cost.epochs)."),
+    ] = None,
+    tier: Annotated[str | None, typer.Option("--tier", help=_TIER_HELP)] = None,
+) -> None:
+    """Train the CNN removal-time estimator; D_abs vs D_avg, cross-validation."""
+    from stages import train_cost as stage
+
+    _tier_override(ctx, tier)
+    _print_summary(_run_stage(ctx, stage.run, epochs=epochs))
 
 
 @app.command("benchmark")
@@ -163,18 +203,19 @@ def benchmark(
     ctx: typer.Context,
     strategies: Annotated[
         str | None,
-        typer.Option("--strategies", help="Comma-separated [benchmark.strategies]."),
+        typer.Option("--strategies", help="Comma-separated (params: benchmark.strategies)."),
     ] = None,
     envs: Annotated[
         str | None,
-        typer.Option("--envs", help="Comma-separated scenes [benchmark.envs(_realistic)]."),
+        typer.Option("--envs", help="Comma-separated scenes (params: benchmark.envs(_realistic))."),
     ] = None,
     n: Annotated[
-        int | None, typer.Option("--n", min=1, help="Episodes per env and strategy [benchmark.n].")
+        int | None,
+        typer.Option("--n", min=1, help="Episodes per env and strategy (params: benchmark.n)."),
     ] = None,
     tier: Annotated[str, typer.Option("--tier", help="simple (Table II) | realistic.")] = "simple",
     workers: Annotated[
-        int | None, typer.Option("--workers", min=1, help="Processes [benchmark.workers].")
+        int | None, typer.Option("--workers", min=1, help="Processes (params: benchmark.workers).")
     ] = None,
     executor: Annotated[str, typer.Option("--executor", help="local | ray.")] = "local",
     address: Annotated[
@@ -215,7 +256,7 @@ def run_episode(
         str, typer.Option("--strategy", help="bypass | removal | ours | oracle.")
     ] = "removal",
     seed: Annotated[
-        int | None, typer.Option("--seed", help="Seed of the start/goal draw [default: 0].")
+        int | None, typer.Option("--seed", help="Seed of the start/goal draw (default: 0).")
     ] = None,
     gui: Annotated[
         bool, typer.Option("--gui", help="Watch in pybullet's GUI (needs a display).")

@@ -13,7 +13,7 @@ from pathlib import Path
 from namo_cli.errors import NamoInputError
 from namo_cli.oracle import OracleStrategy
 from namo_cli.params import Params
-from namo_cli.stock.proposers import SamplingProposer, SearchProposer, StockProposer
+from namo_cli.stock.proposers import StockProposer
 from namo_cli.strategies import (
     BypassStrategy,
     OursStrategy,
@@ -25,16 +25,9 @@ from namo_cli.strategies import (
 
 def make_proposer(params: Params, root: Path) -> StockProposer:
     """The stock-region proposer that ``stock.proposer`` names (w or w/o social cost)."""
-    weight = params.stock.social_weight_m if params.stock.social else 0.0
-    if params.stock.proposer == "search":
-        return SearchProposer(params.stock.search_window_px, weight)
-    if params.stock.proposer == "sampling":
-        return SamplingProposer(
-            params.stock.sampling_n, params.stock.search_window_px, weight, seed=params.seed
-        )
-    from namo_cli.stock.rl import load_rl_proposer  # torch and SB3 only when asked for
+    from namo_cli.stock import make_proposer as stock_proposer
 
-    return load_rl_proposer(params, root)
+    return stock_proposer(params, root)
 
 
 def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -> Strategy:

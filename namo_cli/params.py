@@ -162,11 +162,16 @@ class StockPolicyParams:
     )
     features_dim: int = _p(64, "width of the encoder's last fully connected layer", ge=1)
     share_features_extractor: bool = _p(
-        False, "actor and critic share one encoder (else two, one per learning rate)"
+        True,
+        "actor and critic share one encoder (in the actor's lr group; the value head at "
+        "critic_lr); false = two encoders, one per learning rate, ~2x the training time",
     )
     step_px: int | None = _p(None, "one action moves this far [px]; null = stock.step_px", ge=1)
     feasible_only: bool = _p(
         False, "train only on situations where a valid pose lies within N moves"
+    )
+    mask_revisits: bool = _p(
+        False, "maskable_ppo: also mask moves back to a visited pose (no cycles), train and use"
     )
     steps: int = _p(700_000, "total environment steps of training", ge=1)
     actor_lr: float = _p(3e-4, "actor learning rate (appendix B)", gt=0)
@@ -184,13 +189,13 @@ class ImprovedStockPolicyParams(StockPolicyParams):
     encoder: Literal["paper", "improved"] = _p(
         "improved", "features extractor: paper (appendix B) or improved (keeps resolution)"
     )
-    features_dim: int = _p(256, "width of the encoder's last fully connected layer", ge=1)
-    share_features_extractor: bool = _p(
-        True, "actor and critic share one encoder (else two, one per learning rate)"
-    )
+    features_dim: int = _p(128, "width of the encoder's last fully connected layer", ge=1)
     step_px: int | None = _p(4, "one action moves this far [px]; null = stock.step_px", ge=1)
     feasible_only: bool = _p(
         True, "train only on situations where a valid pose lies within N moves"
+    )
+    mask_revisits: bool = _p(
+        True, "maskable_ppo: also mask moves back to a visited pose (no cycles), train and use"
     )
 
 
@@ -223,7 +228,10 @@ class TrainStockParams:
     )
     validate_every_steps: int = _p(50_000, "steps between two points of the curve", ge=1)
     checkpoint_every_steps: int = _p(100_000, "steps between two checkpoints", ge=1)
-    torch_threads: int = _p(2, "torch CPU threads during training", ge=1)
+    torch_threads: int = _p(1, "torch CPU threads per training process", ge=1)
+    jobs: int = _p(
+        2, "policies trained at once, one process each (1 = in the stage's process)", ge=1
+    )
     paper: StockPolicyParams = field(default_factory=StockPolicyParams)
     improved: ImprovedStockPolicyParams = field(default_factory=ImprovedStockPolicyParams)
 
@@ -327,13 +335,20 @@ class TrainCostParams:
 
     epochs: int = _p(500, "training epochs (appendix C: 500)", ge=1)
     lr: float = _p(1e-3, "Adam learning rate (appendix C: 0.001)", gt=0)
-    batch_size: int = _p(16, "minibatch size", ge=1)
+    batch_size: int = _p(8, "minibatch size", ge=2)
     weight_decay: float = _p(0.0, "Adam weight decay", ge=0)
-    loss: Literal["l1", "mse"] = _p("mse", "training loss on the normalised time")
+    loss: Literal["l1", "mse"] = _p(
+        "l1", "training loss on the normalised time (l1: d_abs is what is judged)"
+    )
     augment: bool = _p(
         True,
         "train on the 8 rotations/flips of each sample (the grid planners are symmetric "
         "under them); beyond the paper",
+    )
+    tta: bool = _p(
+        False,
+        "predict the mean over the 8 rotations/flips of the masks (stored in the "
+        "checkpoint; the estimator does the same): more accurate, ~3x slower; beyond the paper",
     )
     test_fraction: float = _p(
         0.2, "held-out share, split by sample seed (paper: 20/100)", gt=0, lt=1
@@ -357,6 +372,63 @@ class BenchmarkParams:
 
 
 @dataclass(frozen=True)
+class RealisticParams:
+    """The realistic tier (paper IV-B, Gazebo + Jackal there): a differential-drive base
+    and the noise sources, each switched off by 0. Its episodes end on ``sim.episode_budget_s``.
+    """
+
+    radius_m: float = _p(
+        0.25, "base disc radius [m]: the Jackal is 0.51 x 0.43 m, its length as diameter", gt=0
+    )
+    speed_mps: float = _p(0.5, "cruise speed [m/s] (the Jackal tops out at 2.0)", gt=0)
+    accel_mps2: float = _p(1.0, "linear acceleration limit [m/s^2]", gt=0)
+    yaw_rate_radps: float = _p(1.5, "largest commanded yaw rate [rad/s]", gt=0)
+    yaw_accel_radps2: float = _p(3.0, "yaw acceleration limit [rad/s^2]", gt=0)
+    turn_efficiency: float = _p(
+        0.6,
+        "share of the commanded yaw rate a skid-steer turn achieves (wheel slip; the "
+        "pybullet Husky reached 0.31-0.37)",
+        gt=0,
+        le=1,
+    )
+    lidar_range_std_m: float = _p(0.02, "lidar range noise, std [m]", ge=0)
+    localisation_drift_m: float = _p(
+        0.02, "pose-estimate drift, stationary std per axis [m] (a bounded random walk)", ge=0
+    )
+    localisation_drift_rad: float = _p(0.015, "heading-estimate drift, stationary std [rad]", ge=0)
+    localisation_drift_tau_s: float = _p(10.0, "correlation time of the drift [s]", gt=0)
+    localisation_jitter_m: float = _p(0.01, "pose-estimate jitter per update, std [m]", ge=0)
+    localisation_jitter_rad: float = _p(0.005, "heading jitter per update, std [rad]", ge=0)
+    localisation_rate_hz: float = _p(10.0, "pose-estimate updates per second [Hz]", gt=0)
+    box_pose_std_m: float = _p(0.02, "box-pose estimate noise per axis, std [m]", ge=0)
+    box_yaw_std_rad: float = _p(0.03, "box-yaw estimate noise, std [rad]", ge=0)
+    command_noise: float = _p(
+        0.1, "velocity-command noise: relative std of executed v and omega [-]", ge=0
+    )
+    command_noise_tau_s: float = _p(0.5, "correlation time of the command noise [s]", gt=0)
+    load_failure_prob: float = _p(0.1, "probability that one load attempt fails", ge=0, le=1)
+    slip_prob: float = _p(0.1, "probability that the box slips off during one pull", ge=0, le=1)
+    grasp_tolerance_m: float = _p(
+        0.05, "a load fails when the gripper misses the real box face by more than this [m]", ge=0
+    )
+    max_load_attempts: int = _p(3, "load attempts per removal before it counts as failed", ge=1)
+    forced_load_failures: int = _p(0, "the first k load attempts of an episode fail (tests)", ge=0)
+    forced_slips: int = _p(0, "the first k pulls of an episode slip halfway (tests)", ge=0)
+    slip_scatter_m: float = _p(0.05, "where a slipped box lands: std of its offset [m]", ge=0)
+    pregrasp_m: float = _p(0.3, "straight docking approach before a grasp [m]", ge=0)
+    planning_margin_m: float = _p(
+        0.04, "clearance kept beyond the radius when planning [m] (simple tier: 0.03)", ge=0
+    )
+    max_replans: int = _p(3, "re-plans from where the robot is after it got stuck", ge=0)
+    decision_margin_m: float = _p(
+        0.04,
+        "extra clearance decisions plan with (stock poses, detours) [m], so that a box put "
+        "down a few cm off its stock pose still leaves the path open",
+        ge=0,
+    )
+
+
+@dataclass(frozen=True)
 class Params:
     """All parameters, one section per concern or stage."""
 
@@ -377,6 +449,7 @@ class Params:
     collect_costs: CollectCostsParams = field(default_factory=CollectCostsParams)
     train_cost: TrainCostParams = field(default_factory=TrainCostParams)
     benchmark: BenchmarkParams = field(default_factory=BenchmarkParams)
+    realistic: RealisticParams = field(default_factory=RealisticParams)
 
     def section(self, name: str) -> Any:
         """A section by name, e.g. ``params.section("robot")``."""
@@ -458,6 +531,14 @@ def load_params(
 
         text = (resources.files("namo_cli") / "profiles" / f"{profile}.yaml").read_text("utf-8")
         data = _merge(data, yaml.safe_load(text) or {})
+    for item in overrides:
+        _apply_override(data, item)
+    return from_dict(Params, data)
+
+
+def with_overrides(params: Params, overrides: list[str] | tuple[str, ...]) -> Params:
+    """``params`` with ``key=value`` overrides applied, validated like ``--set``."""
+    data = params.to_dict()
     for item in overrides:
         _apply_override(data, item)
     return from_dict(Params, data)

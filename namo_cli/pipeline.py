@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from namo_cli.artifacts import STAGE_DIRS, ArtifactPaths, file_sha256
-from namo_cli.params import Params
+from namo_cli.params import Params, with_overrides
 
 
 @dataclass(frozen=True)
@@ -33,6 +33,7 @@ class Stage:
         sections: Parameter sections it reads (its cache key).
         after: Stages whose outputs it uses (``--force`` reruns these dependents too).
         options: Keyword arguments of its ``run``.
+        overrides: ``key=value`` parameter overrides it runs with (its tier).
     """
 
     id: str
@@ -41,6 +42,11 @@ class Stage:
     sections: tuple[str, ...]
     after: tuple[str, ...] = ()
     options: dict[str, Any] = field(default_factory=dict)
+    overrides: tuple[str, ...] = ()
+
+    def params_for(self, params: Params) -> Params:
+        """``params`` with this stage's overrides applied."""
+        return with_overrides(params, self.overrides) if self.overrides else params
 
     @property
     def directory(self) -> str:
@@ -81,15 +87,13 @@ PIPELINE: tuple[Stage, ...] = (
         "collect_costs",
         ("seed", *_SIM, "cost", "collect_costs"),
         after=("train-stock",),
-        options={"tier": "simple"},
     ),
     Stage(
         "train-cost",
         "train-cost",
         "train_cost",
-        ("seed", "cost", "train_cost"),
+        ("seed", "cost", "collect_costs", "train_cost"),
         after=("collect-costs",),
-        options={"tier": "simple"},
     ),
     Stage(
         "benchmark",
@@ -105,15 +109,15 @@ PIPELINE: tuple[Stage, ...] = (
         "collect_costs",
         ("seed", *_SIM, "cost", "collect_costs", "realistic"),
         after=("train-stock",),
-        options={"tier": "realistic"},
+        overrides=("collect_costs.tier=realistic",),
     ),
     Stage(
         "train-cost-realistic",
         "train-cost",
         "train_cost",
-        ("seed", "cost", "train_cost"),
+        ("seed", "cost", "collect_costs", "train_cost"),
         after=("collect-costs-realistic",),
-        options={"tier": "realistic"},
+        overrides=("collect_costs.tier=realistic",),
     ),
     Stage(
         "benchmark-realistic",
@@ -144,7 +148,7 @@ def stage_id(command: str, tier: str = "simple") -> str:
 
 def stage_params(params: Params, stage: str) -> dict[str, Any]:
     """The parameter sections stage ``stage`` reads, as plain data (its cache key)."""
-    data = params.to_dict()
+    data = STAGES[stage].params_for(params).to_dict()
     return {k: data[k] for k in STAGES[stage].sections if k in data}
 
 

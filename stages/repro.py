@@ -60,7 +60,7 @@ def run(params: Params, root: Path, force: list[str] | None = None) -> dict[str,
             unavailable.add(stage.id)
             continue
         try:
-            summary = module.run(params, root, **stage.options)
+            summary = module.run(stage.params_for(params), root, **stage.options)
         except NotBuiltYetError as exc:
             done[stage.id] = {"status": "not built", "why": str(exc)}
             unavailable.add(stage.id)

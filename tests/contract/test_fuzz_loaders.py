@@ -7,6 +7,7 @@ KeyError or traceback.
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import yaml
@@ -103,10 +104,8 @@ def test_params_loader_returns_params_or_a_params_error(tmp_path: Path, data: di
 def test_params_loader_survives_any_bytes(tmp_path: Path, raw: bytes) -> None:
     path = tmp_path / "params.yaml"
     path.write_bytes(raw)
-    try:
+    with contextlib.suppress(ParamsError):
         load_params(path)
-    except ParamsError:
-        pass
 
 
 @settings(max_examples=60, deadline=None)
