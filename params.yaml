@@ -123,6 +123,7 @@ collect_costs:                # stage collect-costs: real removals in pybullet
   workers: 2
   tier: simple
   scenes: [train_1, train_2, train_3, train_4]   # never the evaluation environments
+  procedural_maps: 20         # beyond the paper: procedural layouts too (DESIGN.md)
   box_size_min_m: 0.3
   box_size_max_m: 0.5
   box_yaw_max_rad: 0.0

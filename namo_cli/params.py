@@ -313,6 +313,9 @@ class CollectCostsParams:
         ["train_1", "train_2", "train_3", "train_4"],
         "scenes samples are drawn on (training layouts; never the evaluation ones)",
     )
+    procedural_maps: int = _p(
+        20, "procedural layouts (maps.procedural, own seed stream) added to the scenes", ge=0
+    )
     box_size_min_m: float = _p(0.3, "smallest side of the placed box [m]", gt=0)
     box_size_max_m: float = _p(0.5, "largest side of the placed box [m]", gt=0)
     box_yaw_max_rad: float = _p(0.0, "box yaw drawn in [0, this] [rad]", ge=0, le=1.5708)

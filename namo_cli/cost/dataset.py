@@ -5,7 +5,8 @@ region prediction method to find the stock region position. The robot motion is 
 and executed to move the obstacle to the stock region. The total planning and execution
 time c is recorded." One sample, fully determined by ``(params.seed, sample index)``:
 
-1. a scene of ``collect_costs.scenes`` (training layouts only), its own boxes removed;
+1. a scene of ``collect_costs.scenes`` (training layouts only) or one of
+   ``collect_costs.procedural_maps`` procedural layouts, its own boxes removed;
 2. a start and a goal in its regions (:func:`namo_cli.episode.draw_start_goal`) and the
    A* path between them on the static map;
 3. one box (sides in ``collect_costs.box_size_*``) centred on a path cell at a random
@@ -61,6 +62,7 @@ from namo_cli.geometry.social import social_cost_map
 from namo_cli.geometry.visibility import visibility_from_ranges
 from namo_cli.interaction import execute_removal, plan_box_removal
 from namo_cli.params import Params
+from namo_cli.scenes.procedural import generate_scene
 from namo_cli.scenes.raster import SceneGrid, rasterize_scene
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.scenes.scene import MovableBox, Scene
@@ -142,6 +144,16 @@ def check_scenes(params: Params) -> list[Scene]:
                 f"collect_costs.scenes: '{name}' is an {scene.kind} environment; "
                 "cost data come from training layouts only"
             )
+        scenes.append(dataclasses.replace(scene, boxes=()))
+    rng = np.random.default_rng([params.seed, 0x636F7374])  # "cost": a stream of its own
+    for i in range(params.collect_costs.procedural_maps):
+        scene = generate_scene(
+            rng,
+            params.maps.procedural,
+            name=f"cost_proc_{i:03d}",
+            robot_radius_m=params.robot.radius_m,
+            resolution_m=params.grid.resolution_m,
+        )
         scenes.append(dataclasses.replace(scene, boxes=()))
     return scenes
 

@@ -14,6 +14,7 @@ from namo_cli.cost.dataset import (
     COLUMNS,
     MASK_COLUMNS,
     WALL_CLOCK_COLUMNS,
+    check_scenes,
     dataset_path,
     masks_of,
     params_hash,
@@ -22,7 +23,6 @@ from namo_cli.cost.masks import removal_masks
 from namo_cli.errors import ParamsError, SceneError
 from namo_cli.params import Params, load_params
 from namo_cli.scenes.raster import rasterize_scene
-from namo_cli.scenes.registry import resolve_scene
 from stages import collect_costs
 
 UNIT = re.compile(r"_(m|s|rad|bits)$")
@@ -61,7 +61,8 @@ def test_columns_types_and_units(collected) -> None:
     for column in COLUMNS:
         if UNIT.search(column) and not column.endswith("_bits"):
             assert frame[column].dtype == np.float64, column
-    assert set(frame["scene"]) <= {"train_1", "train_2", "train_3", "train_4"}
+    training = {"train_1", "train_2", "train_3", "train_4"}
+    assert all(s in training or s.startswith("cost_proc_") for s in frame["scene"])
     # No pickle: plain parquet types only (strings, numbers, booleans, binary).
     schema = pq.read_schema(dataset_path(root))
     assert b"pickle" not in (schema.metadata or {}).get(b"pandas", b"")
@@ -106,8 +107,9 @@ def test_masks_decode_and_match_a_rebuild_from_the_row(collected) -> None:
     masks = masks_of(frame)
     assert masks.shape == (3, 3, 40, 40)
     p = Params()
+    scenes = {s.name: s for s in check_scenes(p)}  # procedural ones are rebuilt from the seed
     for i, row in frame.iterrows():
-        grid = rasterize_scene(resolve_scene(row["scene"]), p.grid.resolution_m)
+        grid = rasterize_scene(scenes[row["scene"]], p.grid.resolution_m)
         rebuilt = removal_masks(
             grid.static,
             grid.spec,
