@@ -50,8 +50,8 @@ def _region(ax: plt.Axes, rect: Rect, colour: str, label: str) -> None:
     )
 
 
-def draw_scene(ax: plt.Axes, scene: Scene, grid: SceneGrid) -> None:
-    """Draw a scene on ``ax``: static map, boxes, start and goal regions, in metres."""
+def draw_static(ax: plt.Axes, grid: SceneGrid) -> None:
+    """The static map in black on white, in world metres (+y up)."""
     ax.imshow(
         np.where(grid.static, 0.0, 1.0),
         cmap="gray",
@@ -61,6 +61,11 @@ def draw_scene(ax: plt.Axes, scene: Scene, grid: SceneGrid) -> None:
         extent=_extent(grid),
         interpolation="nearest",
     )
+
+
+def draw_scene(ax: plt.Axes, scene: Scene, grid: SceneGrid) -> None:
+    """Draw a scene on ``ax``: static map, boxes, start and goal regions, in metres."""
+    draw_static(ax, grid)
     _region(ax, scene.start_region, START_COLOUR, "start region")
     _region(ax, scene.goal_region, GOAL_COLOUR, "goal region")
     for i, box in enumerate(scene.boxes):
@@ -124,15 +129,7 @@ def draw_episode(ax: plt.Axes, scene: Scene, grid: SceneGrid, record: dict) -> N
         grid: Its rasterisation.
         record: An :class:`~namo_cli.episode.EpisodeRecord` as a dict.
     """
-    ax.imshow(
-        np.where(grid.static, 0.0, 1.0),
-        cmap="gray",
-        vmin=0.0,
-        vmax=1.0,
-        origin="lower",
-        extent=_extent(grid),
-        interpolation="nearest",
-    )
+    draw_static(ax, grid)
     initial = np.asarray(record["initial_path_xy_m"], dtype=float)
     if initial.size:
         ax.plot(*initial.T, "--", color=PATH_COLOUR, lw=1.2, label="initial shortest path")
