@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
-from namo_cli.errors import SceneError
+from namo_cli.errors import NamoInputError, SceneError
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.inflate import inflate
 from namo_cli.geometry.social import social_cost_map
@@ -51,6 +51,8 @@ class EpisodeRecord:
     Times are seconds: ``execution_s`` simulated, ``planning_s`` wall clock,
     ``total_s`` their sum (NaN when the episode failed). ``trajectory_xy_m`` is the
     robot's path, ``(N, 2)``, sampled every :data:`TRAJECTORY_PERIOD_S` of simulated time.
+    ``realistic`` holds what only the realistic tier measures (collisions, load attempts,
+    slips, localisation error; :mod:`namo_cli.realistic.episode`); empty in the simple tier.
     """
 
     scene: str
@@ -73,6 +75,8 @@ class EpisodeRecord:
     boxes_final: dict[str, list[float]] = field(default_factory=dict)
     trajectory_xy_m: list[list[float]] = field(default_factory=list)
     wall_s: float = 0.0
+    tier: str = "simple"
+    realistic: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready data."""
@@ -139,7 +143,11 @@ class EpisodeRunner:
         social_cost: np.ndarray,
         start: tuple[float, float],
         goal: tuple[float, float],
+        *,
+        margin_m: float = Belief.margin_m,
     ) -> None:
+        """Set up the episode and plan the first path (``margin_m``: the belief's
+        planning clearance beyond the radius [m])."""
         self.scene = scene
         self.params = params
         self.world = world
@@ -152,7 +160,7 @@ class EpisodeRunner:
         record.start_xy_m, record.goal_xy_m = start, goal
         record.boxes_initial = {b.name: [b.x_m, b.y_m, b.yaw_rad] for b in scene.boxes}
         self.s = _State(
-            Belief(self.spec, grid.static, radius), PlanningClock(), record, None, [], 0.0
+            Belief(self.spec, grid.static, radius, margin_m), PlanningClock(), record, None, [], 0.0
         )
         self.proposer = proposer
         self.social_cost = social_cost
@@ -160,7 +168,7 @@ class EpisodeRunner:
         self._blocking: str | None = None
         self._sample(world)
         with self.s.clock.measure("global_path"):
-            self.s.path = self.s.belief.plan(start, goal)
+            self.s.path = self.s.belief.plan(self._localised(start), goal)
         if self.s.path is None:
             self._finish(False, "no_path_to_goal")
         else:
@@ -194,6 +202,14 @@ class EpisodeRunner:
         world_state, state = snap
         self.world.restore_state(world_state)
         self.s = copy.deepcopy(state)
+
+    def _localised(self, xy: tuple[float, float]) -> tuple[float, float]:
+        """Where the robot believes a true position is: exact here, noisy in the realistic tier."""
+        return xy
+
+    def _pose(self) -> tuple[float, float, float]:
+        """The robot's pose as it knows it: the true one here, estimated in the realistic tier."""
+        return self.world.robot.pose()  # type: ignore[union-attr]
 
     def _sample(self, world: World) -> None:
         if world.time_s + 1e-9 >= self.s.next_sample_t:
@@ -268,7 +284,7 @@ class EpisodeRunner:
         name, sc = self._blocking, self._last_scan
         assert name is not None and sc is not None
         belief = self.s.belief
-        x, y, _ = self.world.robot.pose()  # type: ignore[union-attr]
+        x, y, _ = self._pose()
         with self.s.clock.measure("global_path"):
             through = belief.plan((x, y), self.goal)
             visible = visibility_from_ranges(
@@ -287,10 +303,9 @@ class EpisodeRunner:
 
     def apply(self, detection: Detection, decision: Decision) -> None:
         """Execute ``decision`` for ``detection`` and record it."""
-        s, world, params = self.s, self.world, self.params
+        s, world = self.s, self.world
         name = detection.box.name
         x, y = detection.robot_xy_m
-        yaw = world.robot.pose()[2]  # type: ignore[union-attr]
         entry: dict[str, Any] = {
             "box": name,
             "t_s": world.time_s,
@@ -312,6 +327,15 @@ class EpisodeRunner:
             s.belief.avoid.add(name)
             s.path = decision.detour
             return
+        assert decision.stock is not None
+        self._remove(detection, decision, entry)
+
+    def _remove(self, detection: Detection, decision: Decision, entry: dict[str, Any]) -> None:
+        """Plan and execute a decided removal; fall back to a detour when it cannot be planned."""
+        s, world, params = self.s, self.world, self.params
+        name = detection.box.name
+        x, y = detection.robot_xy_m
+        yaw = self._pose()[2]
         assert decision.stock is not None
         box = s.belief.boxes[name]
         stock_xy = (decision.stock.x_m, decision.stock.y_m)
@@ -388,6 +412,7 @@ def run_episode(
     *,
     social_cost: np.ndarray | None = None,
     gui: bool = False,
+    tier: str = "simple",
 ) -> EpisodeRecord:
     """Run one episode and return its record.
 
@@ -401,7 +426,21 @@ def run_episode(
         social_cost: The scene's social cost map ``(H, W)``; computed when None (it is
             prior knowledge of the static map, so it is not charged as planning time).
         gui: Watch in a pybullet GUI where a display exists.
+        tier: ``simple`` (the pybullet tier: holonomic base, exact sensing) or
+            ``realistic`` (:mod:`namo_cli.realistic`: differential drive, noise, slips,
+            recovery).
+
+    Raises:
+        NamoInputError: Unknown tier.
     """
+    if tier == "realistic":
+        from namo_cli.realistic.episode import run_realistic_episode
+
+        return run_realistic_episode(
+            scene, strategy, seed, params, proposer, social_cost=social_cost, gui=gui
+        )
+    if tier != "simple":
+        raise NamoInputError(f"unknown tier '{tier}' (known: simple, realistic)")
     res = params.grid.resolution_m
     grid = rasterize_scene(scene, res)
     if social_cost is None:

@@ -11,6 +11,12 @@ action is then grounded and executed in the pybullet world:
 
 A removal that cannot be planned or executed comes back with ``success=False`` and
 its reason: the episode reports it, never hides it.
+
+``tier="realistic"`` routes both functions to :mod:`namo_cli.realistic.planning` and
+:mod:`namo_cli.realistic.removal` (the differential drive: docking, non-holonomic pull,
+retried loads, slips), with the same
+call shape; :func:`namo_cli.realistic.removal.run_realistic_removal` does plan, world
+and execution in one call.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -55,6 +62,25 @@ class RemovalOutcome:
 
 
 @dataclass(frozen=True, eq=False)
+class RealisticContext:
+    """What a realistic-tier removal needs beyond the simple one's arguments.
+
+    Attributes:
+        belief: The robot's map (re-estimates of the box are written to it).
+        perception: The estimated-state layer (:class:`namo_cli.realistic.noise.Perception`).
+        clock: The planning clock (re-plans after a failed load are charged to it).
+        stock_xy_m: The stock pose [m].
+        goal_xy_m: The goal the robot must still reach after the pull, or None.
+    """
+
+    belief: Belief
+    perception: Any
+    clock: PlanningClock
+    stock_xy_m: tuple[float, float]
+    goal_xy_m: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True, eq=False)
 class RemovalPlan:
     """A removal, planned: grasp pose, the nav path to it, the pull path, the task plan."""
 
@@ -72,11 +98,23 @@ def plan_box_removal(
     stock_xy_m: tuple[float, float],
     params: Params,
     clock: PlanningClock,
+    *,
+    tier: str = "simple",
+    goal_xy_m: tuple[float, float] | None = None,
 ) -> RemovalPlan | str:
     """Plan a removal; return the plan, or the reason none exists.
 
-    Planning time goes to ``clock`` (``task_plan`` and ``motion_plan``).
+    Planning time goes to ``clock`` (``task_plan`` and ``motion_plan``). ``tier`` and
+    ``goal_xy_m``: see :func:`namo_cli.realistic.planning.plan_realistic_removal` (the
+    robot's yaw is then its grasp heading, not ``robot_yaw_rad``).
     """
+    if tier == "realistic":
+        from namo_cli.realistic.diffdrive import realistic_params
+        from namo_cli.realistic.planning import plan_realistic_removal
+
+        return plan_realistic_removal(
+            belief, box, robot_xy_m, stock_xy_m, realistic_params(params), clock, goal_xy_m
+        )
     grasp = grasp_pose(
         box.pose, box.size_m, robot_xy_m, params.robot.radius_m, params.sim.grasp_standoff_m
     )
@@ -116,8 +154,35 @@ def execute_removal(
     params: Params,
     budget_s: float,
     on_step: Callable[[World], None] | None = None,
+    *,
+    tier: str = "simple",
+    realistic: RealisticContext | None = None,
 ) -> RemovalOutcome:
-    """Execute a planned removal in the world, step by step of the task plan."""
+    """Execute a planned removal in the world, step by step of the task plan.
+
+    ``tier="realistic"`` needs ``realistic`` (the robot's belief, estimate layer, clock,
+    stock pose) and a :class:`~namo_cli.realistic.diffdrive.RealisticWorld`; it returns
+    a :class:`~namo_cli.realistic.removal.RealisticRemovalOutcome` (every load attempt).
+    """
+    if tier == "realistic":
+        from namo_cli.realistic.diffdrive import RealisticWorld, realistic_params
+        from namo_cli.realistic.removal import execute_realistic_removal
+
+        if realistic is None or not isinstance(world, RealisticWorld):
+            raise ValueError("the realistic tier needs a RealisticWorld and a RealisticContext")
+        return execute_realistic_removal(
+            world,
+            realistic.belief,
+            box,
+            realistic.stock_xy_m,
+            plan,
+            realistic_params(params),
+            realistic.perception,
+            realistic.clock,
+            budget_s,
+            on_step,
+            realistic.goal_xy_m,
+        )
     robot = world.robot
     assert robot is not None
     t0 = world.time_s

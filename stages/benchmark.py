@@ -28,6 +28,12 @@ from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.params import Params
 from namo_cli.pipeline import stage_id
 from namo_cli.progress import progress_bar
+from namo_cli.realistic.bench import (
+    RealisticEpisodeWorker,
+    failure_notes,
+    init_realistic_worker,
+    run_in_realistic_worker,
+)
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.strategies import strategy_names
 from namo_cli.tables import summarise, table_markdown
@@ -112,10 +118,11 @@ def run(
     """
     if tier not in TIERS:
         raise NamoInputError(f"unknown tier '{tier}' (known: {', '.join(TIERS)})")
-    if tier == "realistic":
-        raise NotBuiltYetError("the realistic tier is not built yet (tracked in issue #7)")
     if executor not in ("local", "ray"):
         raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
+    if tier == "realistic" and executor == "ray":
+        # namo_cli.ray_executor builds the simple tier's EpisodeWorker.
+        raise NotBuiltYetError("--executor ray runs the simple tier only; use --executor local")
     bp = params.benchmark
     if n is None:
         n = bp.n if tier == "simple" else bp.n_realistic
@@ -159,15 +166,22 @@ def run(
                 keep(task, row)
                 advance(ok=sum(r["success"] for r in rows.values()))
         elif (workers or 0) == 1 or len(todo) <= 1:
-            worker = EpisodeWorker(params, root)
+            worker = (RealisticEpisodeWorker if tier == "realistic" else EpisodeWorker)(
+                params, root
+            )
             for task in todo:
                 keep(task, worker.run(task))
                 advance()
         else:
+            init, run_one = (
+                (init_realistic_worker, run_in_realistic_worker)
+                if tier == "realistic"
+                else (init_worker, run_in_worker)
+            )
             with ProcessPoolExecutor(
-                max_workers=workers, initializer=init_worker, initargs=(params, str(root))
+                max_workers=workers, initializer=init, initargs=(params, str(root))
             ) as pool:
-                futures = {pool.submit(run_in_worker, t): t for t in todo}
+                futures = {pool.submit(run_one, t): t for t in todo}
                 for future in as_completed(futures):
                     keep(futures[future], future.result())
                     advance()
@@ -201,9 +215,11 @@ def write_outputs(
         else "Table III: average total time, realistic tier"
     )
     table_path = out_dir / name
-    write_text(
-        table_path, table_markdown(summary, tier, title, "table2" if tier == "simple" else "table3")
-    )
+    text = table_markdown(summary, tier, title, "table2" if tier == "simple" else "table3")
+    if tier == "realistic":
+        # Every failure with its reason, and the recovery counts, under the table.
+        text += failure_notes(frame[frame["tier"] == tier])
+    write_text(table_path, text)
     write_parquet(out_dir / "summary.parquet", summary)
     result = {
         "tier": tier,

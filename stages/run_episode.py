@@ -28,18 +28,26 @@ def run(
     strategy: str,
     seed: int = 0,
     gui: bool = False,
+    tier: str = "simple",
 ) -> dict[str, Any]:
-    """Run one episode, write its picture and record; return the record as a dict."""
+    """Run one episode, write its picture and record; return the record as a dict.
+
+    ``tier``: ``simple`` or ``realistic`` (the realistic tier's files are named
+    ``<scene>_<strategy>-realistic_seed<k>``).
+    """
     paths = ArtifactPaths(root)
     the_scene = resolve_scene(scene)
     grid = validate_scene(the_scene, params.robot.radius_m, params.grid.resolution_m)
-    the_strategy = make_strategy(strategy, params, root)
+    the_strategy = make_strategy(strategy, params, root, tier)
     proposer = make_proposer(params, root)
     warm_up(params)
-    record = run_episode(the_scene, the_strategy, seed, params, proposer, gui=gui).to_dict()
-    picture = paths.run_picture(the_scene.name, strategy, seed)
+    record = run_episode(
+        the_scene, the_strategy, seed, params, proposer, gui=gui, tier=tier
+    ).to_dict()
+    label = strategy if tier == "simple" else f"{strategy}-{tier}"
+    picture = paths.run_picture(the_scene.name, label, seed)
     save_episode_picture(picture, the_scene, grid, record)
-    write_json(paths.run_record(the_scene.name, strategy, seed), _json_safe(record))
+    write_json(paths.run_record(the_scene.name, label, seed), _json_safe(record))
     record["picture"] = str(picture)
     return record
 
@@ -61,11 +69,22 @@ def _json_safe(obj: Any) -> Any:
 
 def summary_line(record: dict[str, Any]) -> str:
     """One human-readable line about an episode."""
-    head = f"{record['scene']} / {record['strategy']} / seed {record['seed']}: "
+    tier = record.get("tier", "simple")
+    head = f"{record['scene']} / {record['strategy']} / seed {record['seed']}"
+    head += ": " if tier == "simple" else f" / {tier}: "
+    real = record.get("realistic") or {}
+    extra = ""
+    if real:
+        extra = (
+            f"; collisions {real.get('n_collisions', 0)}, loads {real.get('load_attempts', 0)}"
+            f" ({real.get('load_failures', 0)} failed), slips {real.get('slips', 0)}"
+        )
     if not record["success"]:
-        return head + f"FAILED ({record['failure_reason']}) after {record['execution_s']:.1f} s"
+        return head + (
+            f"FAILED ({record['failure_reason']}) after {record['execution_s']:.1f} s" + extra
+        )
     acts = ", ".join(f"{d['box']}->{d['action']}" for d in record["decisions"]) or "no box met"
     return head + (
         f"total {record['total_s']:.2f} s = execution {record['execution_s']:.2f} s + "
-        f"planning {record['planning_s']:.3f} s; decisions: {acts}"
+        f"planning {record['planning_s']:.3f} s; decisions: {acts}" + extra
     )

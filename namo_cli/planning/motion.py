@@ -79,7 +79,7 @@ def _cspace(obstacles: np.ndarray, kernel: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _lattice_astar(free, start, goals, rot_cost, sweep_free):
+def _lattice_astar(free, start, goals, rot_cost, sweep_free, move_ok):
     n_head, h, w = free.shape
     n = n_head * h * w
     g = np.full(n, np.inf)
@@ -140,6 +140,8 @@ def _lattice_astar(free, start, goals, rot_cost, sweep_free):
                 dc = (0, 0, 1, -1, 1, -1, 1, -1)[m]
                 nr = r + dr
                 nc = c + dc
+                if not move_ok[k, m]:
+                    continue
                 if nr < 0 or nr >= h or nc < 0 or nc >= w or not free[k, nr, nc]:
                     continue
                 if m >= 4 and (not free[k, r + dr, c] or not free[k, r, c + dc]):
@@ -196,6 +198,9 @@ def plan_pull(
     robot_radius_m: float,
     n_headings: int = 16,
     window_m: float = 6.0,
+    *,
+    nonholonomic: bool = False,
+    end_ok: np.ndarray | None = None,
 ) -> PullPlan | None:
     """Plan the pull of an attached box to its stock pose.
 
@@ -212,6 +217,11 @@ def plan_pull(
         robot_radius_m: Robot disc radius [m].
         n_headings: Headings of the lattice over a full turn (a multiple of 4).
         window_m: Side of the local planning window around box and stock pose [m].
+        nonholonomic: Plan for a differential-drive base (the realistic tier): the
+            robot translates only along its heading, forward or in reverse (a pull is
+            mostly reversing), and turns in place; see :func:`translation_mask`.
+        end_ok: Optional ``(H, W) bool`` on ``spec``: cells where the robot may end the
+            pull (e.g. those from which it can still reach its goal); anywhere when None.
 
     Returns:
         The plan, or ``None`` when no collision-free pull exists in the window.
@@ -258,14 +268,19 @@ def plan_pull(
         gx = stock_xy_m[0] - (c * offset[0] - s * offset[1])
         gy = stock_xy_m[1] - (s * offset[0] + c * offset[1])
         gr, gc = lspec.world_to_cell(gx, gy)
+        if end_ok is not None:
+            er, ec = spec.world_to_cell(gx, gy)
+            if not (spec.contains(er, ec) and end_ok[er, ec]):
+                continue
         if lspec.contains(gr, gc) and free[k, gr, gc]:
             goals.append(k * size_px * size_px + gr * size_px + gc)
     if not goals:
         return None
     rot_cost = max(float(np.hypot(*offset)) * 2.0 * math.pi / n_headings / res, 0.5)
     start = sr * size_px + sc
+    move_ok = translation_mask(n_headings, robot_yaw_rad, nonholonomic)
     found, parent, _cost = _lattice_astar(
-        free, start, np.asarray(goals, dtype=np.int64), rot_cost, sweep_free
+        free, start, np.asarray(goals, dtype=np.int64), rot_cost, sweep_free, move_ok
     )
     if found < 0:
         return None
@@ -292,6 +307,34 @@ def plan_pull(
     box_poses = np.column_stack([box_x, box_y, box_pose[2] + theta])
     length = float(np.hypot(*np.diff(xy, axis=0).T).sum())
     return PullPlan(robot_poses=robot_poses, box_poses=box_poses, length_m=length)
+
+
+#: World direction [rad] of the lattice's 8 translations (row ~ y, col ~ x), in the
+#: order of ``_lattice_astar``'s ``dr``/``dc`` tables.
+MOVE_ANGLES_RAD = np.arctan2(
+    np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=float),
+    np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=float),
+)
+
+
+def translation_mask(n_headings: int, robot_yaw_rad: float, nonholonomic: bool) -> np.ndarray:
+    """``(n_headings, 8) bool``: which of the 8 grid translations each lattice heading allows.
+
+    Holonomic: all of them. Differential drive: at heading ``k`` (absolute yaw
+    ``robot_yaw_rad + 2 pi k / n``) only the grid directions within half a heading step
+    of the robot's forward or backward axis, so a translation is a straight drive along
+    the heading; a heading no grid direction matches can only turn. With a grasp yaw on a
+    multiple of 45 degrees the match is exact; otherwise the follower absorbs an error
+    below ``pi / n_headings``.
+    """
+    if not nonholonomic:
+        return np.ones((n_headings, 8), dtype=np.bool_)
+    yaw = robot_yaw_rad + 2.0 * np.pi * np.arange(n_headings) / n_headings
+    diff = yaw[:, None] - MOVE_ANGLES_RAD[None, :]
+    # |wrap| to [0, pi], then fold forward and backward together.
+    ang = np.abs((diff + np.pi) % (2.0 * np.pi) - np.pi)
+    off_axis = np.minimum(ang, np.pi - ang)
+    return np.ascontiguousarray(off_axis <= np.pi / n_headings + 1e-9)
 
 
 def grasp_pose(

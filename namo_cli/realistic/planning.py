@@ -1,0 +1,259 @@
+"""Planning a removal for the differential drive, on estimates (the realistic tier).
+
+The simple tier's plan (task plan + A* nav + lattice pull, :mod:`namo_cli.interaction`)
+made for a base that cannot sidestep and for a box it only estimates:
+
+* every face of the estimated box is a candidate grasp, at its middle and a quarter of
+  the smaller side to either side, the face toward the robot first; the first whose
+  approach, grasp and pull are feasible is used (the simple tier tries one grasp);
+* the approach is local (the paper plans the interaction locally, III-D): a grasp
+  reached only by a long way round is not taken;
+* ``nav`` ends at a pre-grasp pose ``realistic.pregrasp_m`` behind the grasp (nearer if
+  that is not free), from where the base turns to the box and docks straight in;
+* the pull is planned on the non-holonomic lattice (drive along the heading, forward or
+  reverse, turn in place) and must end where the robot can still reach its goal past
+  the box at the stock pose (:func:`exit_cells`): a pull that pushes the box into a
+  recess ahead of the robot would shut it in.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import distance_transform_edt, label
+
+from namo_cli.belief import Belief, KnownBox
+from namo_cli.interaction import RemovalPlan
+from namo_cli.params import Params
+from namo_cli.planning.motion import PullPlan, plan_pull
+from namo_cli.planning.task import TaskPlanningError, plan_removal
+from namo_cli.timing import PlanningClock
+
+#: A grasp whose approach is longer than this (and than 3x the straight line) is not local [m].
+LOCAL_NAV_M = 4.0
+
+
+def grasp_candidates(
+    box_pose: tuple[float, float, float],
+    box_size_m: tuple[float, float],
+    robot_xy_m: tuple[float, float],
+    robot_radius_m: float,
+    standoff_m: float,
+    lateral_m: tuple[float, ...] = (0.0,),
+) -> list[tuple[float, float, float]]:
+    """Grasp poses on the box's four faces, the face toward the robot first.
+
+    The first is :func:`~namo_cli.planning.motion.grasp_pose`'s choice; the rest follow
+    by the same size-normalised score. Each face is offered at every ``lateral_m``
+    offset along it [m] (the gripper may take a face off its middle, e.g. away from a
+    wall beside the box). Each pose is ``(x, y, yaw)`` with yaw facing the box.
+    """
+    bx, by, yaw = box_pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = robot_xy_m[0] - bx, robot_xy_m[1] - by
+    local = (c * dx + s * dy, -s * dx + c * dy)
+    faces = []
+    for axis in (0, 1):
+        for sign in (1.0, -1.0):
+            score = sign * local[axis] / box_size_m[axis]
+            normal = (sign, 0.0) if axis == 0 else (0.0, sign)
+            faces.append((score, axis == 1, normal, box_size_m[axis] / 2.0))
+    # Ties go to the x faces, as in grasp_pose.
+    faces.sort(key=lambda f: (-f[0], f[1]))
+    out = []
+    for _score, _is_y, (lx, ly), half in faces:
+        nx, ny = c * lx - s * ly, s * lx + c * ly
+        dist = half + robot_radius_m + standoff_m
+        for off in lateral_m:
+            # Along the face: the normal turned a quarter.
+            out.append((bx + nx * dist - ny * off, by + ny * dist + nx * off, math.atan2(-ny, -nx)))
+    return out
+
+
+def plan_realistic_removal(
+    belief: Belief,
+    box: KnownBox,
+    robot_xy_m: tuple[float, float],
+    stock_xy_m: tuple[float, float],
+    params: Params,
+    clock: PlanningClock,
+    goal_xy_m: tuple[float, float] | None = None,
+) -> RemovalPlan | str:
+    """Plan a removal for the differential drive; the plan, or why none exists.
+
+    ``nav_xy`` of the plan ends at the pre-grasp pose; the docking drive covers the last
+    ``realistic.pregrasp_m`` to ``grasp``. With ``goal_xy_m`` the pull must end where
+    the robot can still reach that goal past the box at its stock pose (a pull that
+    pushes the box into a recess ahead of the robot would shut it in). Planning time
+    goes to ``clock``.
+    """
+    rp = params.realistic
+    radius = params.robot.radius_m
+    chosen: tuple[tuple[float, float, float], np.ndarray, Any] | None = None
+    reachable = False
+    with clock.measure("motion_plan"):
+        free_all = belief.free(belief.all_except())
+        # The grasp itself touches the box: check it against everything else.
+        free_rest = belief.free(belief.all_except(box.name))
+        obstacles = belief.obstacles(belief.all_except(box.name))
+        spec = belief.spec
+        end_ok = None
+        if goal_xy_m is not None:
+            end_ok = exit_cells(belief, box, stock_xy_m, goal_xy_m, rp.decision_margin_m / 2)
+        # Off the face's middle by at most a quarter of the smaller side.
+        side = min(box.size_m) / 4.0
+        for grasp in grasp_candidates(
+            box.pose,
+            box.size_m,
+            robot_xy_m,
+            radius,
+            params.sim.grasp_standoff_m,
+            (0.0, -side, side),
+        ):
+            g_rc = spec.world_to_cell(grasp[0], grasp[1])
+            if not spec.contains(*g_rc) or not free_rest[g_rc]:
+                continue
+            pre = _pregrasp(grasp, rp.pregrasp_m, free_all, belief)
+            if pre is None:
+                continue
+            nav = belief.plan(robot_xy_m, pre, boxes=belief.all_except())
+            # The paper plans the interaction locally (III-D): a grasp reached only by a
+            # long way round is not this removal's.
+            straight = math.hypot(pre[0] - robot_xy_m[0], pre[1] - robot_xy_m[1])
+            if nav is None or nav.length_m > max(LOCAL_NAV_M, 3.0 * straight):
+                continue
+            reachable = True
+            pull = plan_pull(
+                obstacles,
+                spec,
+                grasp[:2],
+                grasp[2],
+                box.pose,
+                box.size_m,
+                stock_xy_m,
+                radius,
+                nonholonomic=True,
+                end_ok=end_ok,
+            )
+            if pull is None:
+                continue
+            nav_xy = spec.cells_to_world(nav.cells)
+            nav_xy[-1] = pre
+            chosen = (grasp, nav_xy, pull)
+            break
+    with clock.measure("task_plan"):
+        try:
+            task = plan_removal(
+                [box.name],
+                no_grasp=[] if reachable else [box.name],
+                no_stock=[] if chosen is not None else [box.name],
+            )
+        except TaskPlanningError:
+            return "grasp_unreachable" if not reachable else "no_pull_path"
+    assert chosen is not None
+    grasp, nav_xy, pull = chosen
+    return RemovalPlan(grasp=grasp, nav_xy=nav_xy, pull=pull, task=task)
+
+
+def replan_pull(
+    belief: Belief,
+    box: KnownBox,
+    robot_pose: tuple[float, float, float],
+    stock_xy_m: tuple[float, float],
+    params: Params,
+    clock: PlanningClock,
+    goal_xy_m: tuple[float, float] | None = None,
+) -> PullPlan | None:
+    """The pull from where robot and box are now (after the load), or None.
+
+    Loaded, the robot sees the box right in front of its gripper: planning the pull
+    again from this estimate (rather than the one the grasp was planned on) puts the box
+    down where the stock pose is, not a docking error away.
+    """
+    with clock.measure("motion_plan"):
+        end_ok = None
+        if goal_xy_m is not None:
+            end_ok = exit_cells(
+                belief, box, stock_xy_m, goal_xy_m, params.realistic.decision_margin_m / 2
+            )
+        return plan_pull(
+            belief.obstacles(belief.all_except(box.name)),
+            belief.spec,
+            robot_pose[:2],
+            robot_pose[2],
+            box.pose,
+            box.size_m,
+            stock_xy_m,
+            params.robot.radius_m,
+            nonholonomic=True,
+            end_ok=end_ok,
+        )
+
+
+def moved_with(
+    pose: tuple[float, float, float],
+    old_box: tuple[float, float, float],
+    new_box: tuple[float, float, float],
+) -> tuple[float, float, float]:
+    """``pose`` carried rigidly with the box from ``old_box`` to ``new_box`` (same face,
+    same offset along it)."""
+    c, s = math.cos(old_box[2]), math.sin(old_box[2])
+    dx, dy = pose[0] - old_box[0], pose[1] - old_box[1]
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    turn = new_box[2] - old_box[2]
+    c2, s2 = math.cos(new_box[2]), math.sin(new_box[2])
+    x = new_box[0] + c2 * lx - s2 * ly
+    y = new_box[1] + s2 * lx + c2 * ly
+    return (x, y, math.remainder(pose[2] + turn, 2.0 * math.pi))
+
+
+def exit_cells(
+    belief: Belief,
+    box: KnownBox,
+    stock_xy_m: tuple[float, float],
+    goal_xy_m: tuple[float, float],
+    extra_margin_m: float,
+) -> np.ndarray | None:
+    """``(H, W) bool``: where the robot may stand after the pull and still reach the goal.
+
+    The free space's connected part holding the goal, with the decided boxes and the box
+    at its stock pose as obstacles, that box grown by ``extra_margin_m`` on each side (it
+    will be put down a few cm off), widened by the planner's clearance (the robot stands
+    beside the box it just put down); ``None`` when the goal itself is not free (no
+    constraint then).
+    """
+    spec = belief.spec
+    grown = (box.size_m[0] + 2.0 * extra_margin_m, box.size_m[1] + 2.0 * extra_margin_m)
+    placed = KnownBox(box.name, (stock_xy_m[0], stock_xy_m[1], box.pose[2]), grown)
+    margin = belief.margin_m
+    trial = Belief(spec, belief.static, belief.robot_radius_m, margin)
+    trial.boxes = {**belief.boxes, box.name: placed}
+    free = trial.free(set(belief.avoid) | {box.name})
+    g = spec.world_to_cell(*goal_xy_m)
+    if not spec.contains(*g) or not free[g]:
+        return None
+    labels, _ = label(free, structure=np.ones((3, 3), dtype=bool))
+    part = labels == labels[g]
+    reach_m = margin + 2.0 * spec.resolution_m
+    return distance_transform_edt(~part) * spec.resolution_m <= reach_m
+
+
+def _pregrasp(
+    grasp: tuple[float, float, float], back_m: float, free: np.ndarray, belief: Belief
+) -> tuple[float, float] | None:
+    """The point ``back_m`` behind the grasp pose (shorter if that is not free), or None.
+
+    At worst the grasp pose itself: the robot gets there along its path and turns in
+    place to face the box (a disc turns in its own footprint).
+    """
+    spec = belief.spec
+    for frac in (1.0, 0.75, 0.5, 0.25, 0.0):
+        d = back_m * frac
+        x = grasp[0] - d * math.cos(grasp[2])
+        y = grasp[1] - d * math.sin(grasp[2])
+        rc = spec.world_to_cell(x, y)
+        if spec.contains(*rc) and free[rc]:
+            return (x, y)
+    return None
