@@ -148,8 +148,14 @@ class EpisodeWorker:
             self.params,
             self._proposer,
             social_cost=self._social[task.env],
-        )
-        return flatten_record(record.to_dict(), task.tier)
+            tier=task.tier,
+        ).to_dict()
+        row = flatten_record(record, task.tier)
+        if task.tier == "realistic":
+            from namo_cli.realistic.bench import realistic_columns
+
+            row.update(realistic_columns(record))
+        return row
 
 
 _WORKER: EpisodeWorker | None = None

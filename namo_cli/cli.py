@@ -261,6 +261,7 @@ def run_episode(
     gui: Annotated[
         bool, typer.Option("--gui", help="Watch in pybullet's GUI (needs a display).")
     ] = False,
+    tier: Annotated[str, typer.Option("--tier", help="simple | realistic.")] = "simple",
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the record as one JSON object.")
     ] = False,
@@ -270,7 +271,9 @@ def run_episode(
 
     c = _context(ctx)
     episode_seed = seed if seed is not None else (c.seed if c.seed is not None else 0)
-    record = _run_stage(ctx, stage.run, scene=scene, strategy=strategy, seed=episode_seed, gui=gui)
+    record = _run_stage(
+        ctx, stage.run, scene=scene, strategy=strategy, seed=episode_seed, gui=gui, tier=tier
+    )
     if as_json:
         typer.echo(json.dumps(stage._json_safe(record), sort_keys=True))
     else:

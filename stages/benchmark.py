@@ -23,17 +23,12 @@ import pandas as pd
 
 from namo_cli.artifacts import ArtifactPaths, write_json, write_meta, write_parquet, write_text
 from namo_cli.bench import EpisodeTask, EpisodeWorker, episode_tasks, init_worker, run_in_worker
-from namo_cli.errors import NamoInputError, NotBuiltYetError
+from namo_cli.errors import NamoInputError
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.params import Params
 from namo_cli.pipeline import stage_id
 from namo_cli.progress import progress_bar
-from namo_cli.realistic.bench import (
-    RealisticEpisodeWorker,
-    failure_notes,
-    init_realistic_worker,
-    run_in_realistic_worker,
-)
+from namo_cli.realistic.bench import failure_notes
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.strategies import strategy_names
 from namo_cli.tables import summarise, table_markdown
@@ -120,9 +115,6 @@ def run(
         raise NamoInputError(f"unknown tier '{tier}' (known: {', '.join(TIERS)})")
     if executor not in ("local", "ray"):
         raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
-    if tier == "realistic" and executor == "ray":
-        # namo_cli.ray_executor builds the simple tier's EpisodeWorker.
-        raise NotBuiltYetError("--executor ray runs the simple tier only; use --executor local")
     bp = params.benchmark
     if n is None:
         n = bp.n if tier == "simple" else bp.n_realistic
@@ -166,22 +158,15 @@ def run(
                 keep(task, row)
                 advance(ok=sum(r["success"] for r in rows.values()))
         elif (workers or 0) == 1 or len(todo) <= 1:
-            worker = (RealisticEpisodeWorker if tier == "realistic" else EpisodeWorker)(
-                params, root
-            )
+            worker = EpisodeWorker(params, root)
             for task in todo:
                 keep(task, worker.run(task))
                 advance()
         else:
-            init, run_one = (
-                (init_realistic_worker, run_in_realistic_worker)
-                if tier == "realistic"
-                else (init_worker, run_in_worker)
-            )
             with ProcessPoolExecutor(
-                max_workers=workers, initializer=init, initargs=(params, str(root))
+                max_workers=workers, initializer=init_worker, initargs=(params, str(root))
             ) as pool:
-                futures = {pool.submit(run_one, t): t for t in todo}
+                futures = {pool.submit(run_in_worker, t): t for t in todo}
                 for future in as_completed(futures):
                     keep(futures[future], future.result())
                     advance()

@@ -12,6 +12,7 @@ from typing import Any
 
 from namo_cli.artifacts import ArtifactPaths, write_json
 from namo_cli.episode import run_episode, warm_up
+from namo_cli.errors import NamoInputError
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.figures import save_episode_picture
 from namo_cli.params import Params
@@ -38,6 +39,8 @@ def run(
     paths = ArtifactPaths(root)
     the_scene = resolve_scene(scene)
     grid = validate_scene(the_scene, params.robot.radius_m, params.grid.resolution_m)
+    if tier not in ("simple", "realistic"):
+        raise NamoInputError(f"unknown tier '{tier}' (known: simple, realistic)")
     the_strategy = make_strategy(strategy, params, root, tier)
     proposer = make_proposer(params, root)
     warm_up(params)

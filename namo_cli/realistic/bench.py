@@ -1,9 +1,8 @@
 """Benchmark rows of the realistic tier: the simple tier's row plus what only this tier measures.
 
-:class:`RealisticEpisodeWorker` runs a task of either tier (the realistic one through
-:func:`~namo_cli.realistic.episode.run_realistic_episode`) and adds, for realistic
-episodes, :func:`realistic_columns`: collision and recovery counts as columns, and the
-whole ``record.realistic`` (every contact event, every replan) as JSON text.
+For realistic episodes :class:`~namo_cli.bench.EpisodeWorker` adds
+:func:`realistic_columns`: collision and recovery counts as columns, and the whole
+``record.realistic`` (every contact event, every replan) as JSON text.
 :func:`failure_notes` turns the rows into the explanation of every failure and the
 recovery counts that ``table3.md`` carries under the table.
 """
@@ -12,18 +11,11 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from namo_cli.bench import EpisodeTask, EpisodeWorker, _json_safe, flatten_record
-from namo_cli.episode import run_episode
-from namo_cli.factory import make_strategy
-from namo_cli.geometry.social import social_cost_map
-from namo_cli.params import Params
-from namo_cli.scenes.raster import rasterize_scene
-from namo_cli.scenes.registry import resolve_scene
+from namo_cli.bench import _json_safe
 
 #: Columns :func:`realistic_columns` adds (NaN in simple-tier rows).
 REALISTIC_COLUMNS: tuple[str, ...] = (
@@ -49,53 +41,6 @@ def realistic_columns(record: dict[str, Any]) -> dict[str, Any]:
         row[key] = float(value) if isinstance(value, (int, float)) else math.nan
     row["realistic_json"] = json.dumps(_json_safe(real))
     return row
-
-
-class RealisticEpisodeWorker(EpisodeWorker):
-    """An :class:`EpisodeWorker` that runs realistic-tier tasks in their tier."""
-
-    def run(self, task: EpisodeTask) -> dict[str, Any]:
-        """Run one episode; return its row (with the realistic columns for that tier)."""
-        if task.tier != "realistic":
-            return super().run(task)
-        # The base worker's caches, filled the same way.
-        if task.env not in self._scenes:
-            scene = resolve_scene(task.env)
-            grid = rasterize_scene(scene, self.params.grid.resolution_m)
-            self._scenes[task.env] = scene
-            self._social[task.env] = social_cost_map(
-                grid.static, self.params.grid.resolution_m, self.params.social
-            )
-        key = (task.strategy, task.tier)
-        if key not in self._strategies:
-            self._strategies[key] = make_strategy(task.strategy, self.params, self.root, task.tier)
-        record = run_episode(
-            self._scenes[task.env],
-            self._strategies[key],
-            task.seed,
-            self.params,
-            self._proposer,
-            social_cost=self._social[task.env],
-            tier="realistic",
-        ).to_dict()
-        row = flatten_record(record, task.tier)
-        row.update(realistic_columns(record))
-        return row
-
-
-_WORKER: RealisticEpisodeWorker | None = None
-
-
-def init_realistic_worker(params: Params, root: str) -> None:
-    """Process-pool initialiser: one :class:`RealisticEpisodeWorker` per process."""
-    global _WORKER  # one worker object per pool process is the point of an initialiser
-    _WORKER = RealisticEpisodeWorker(params, Path(root))
-
-
-def run_in_realistic_worker(task: EpisodeTask) -> dict[str, Any]:
-    """Process-pool task: run one episode in this process's worker."""
-    assert _WORKER is not None, "init_realistic_worker was not called"
-    return _WORKER.run(task)
 
 
 def failure_notes(frame: pd.DataFrame) -> str:

@@ -52,6 +52,7 @@ def test_scene_with_start_inside_an_obstacle(tmp_path: Path) -> None:
         (("benchmark", "--envs", "a,q"), "unknown scene 'q'"),
         (("collect-costs", "--tier", "gazebo"), "collect_costs.tier"),
         (("run", "--scene", "nowhere"), "unknown scene 'nowhere'"),
+        (("run", "--scene", "e", "--tier", "gazebo"), "unknown tier 'gazebo'"),
         (("--set", "benchmark.n=-3", "benchmark"), "'benchmark.n' must be >= 1"),
         (("--profile", "huge", "status"), "unknown profile 'huge'"),
     ],

@@ -9,7 +9,6 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from namo_cli.errors import NamoInputError
 from namo_cli.params import Params
 from stages import benchmark
 from stages import run_episode as run_stage
@@ -63,11 +62,6 @@ def test_rerun_reuses_the_realistic_parts(bench_root: Path) -> None:
         PARAMS, bench_root, strategies="bypass,removal,oracle", envs="C", n=1, tier="realistic"
     )
     assert again["ran"] == 0 and again["reused"] == 3
-
-
-def test_ray_is_refused_for_the_realistic_tier(tmp_path: Path) -> None:
-    with pytest.raises(NamoInputError, match="simple tier only"):
-        benchmark.run(PARAMS, tmp_path, envs="C", n=1, tier="realistic", executor="ray")
 
 
 def test_run_stage_realistic_writes_its_own_record_and_picture(tmp_path: Path) -> None:
