@@ -30,12 +30,15 @@ import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.params import Params
-from namo_cli.planning.motion import PullPlan, grasp_pose, plan_pull
+from namo_cli.planning.motion import PullPlan, grasp_candidates, plan_pull
 from namo_cli.planning.task import TaskPlan, TaskPlanningError, plan_removal
 from namo_cli.sim.follower import follow_path
 from namo_cli.sim.pose_follower import follow_pose_path
 from namo_cli.sim.world import World
 from namo_cli.timing import PlanningClock
+
+#: Clearance of the robot-plus-box footprint from obstacles along a pull [m].
+PULL_CLEARANCE_M = 0.03
 
 
 @dataclass
@@ -115,15 +118,22 @@ def plan_box_removal(
         return plan_realistic_removal(
             belief, box, robot_xy_m, stock_xy_m, realistic_params(params), clock, goal_xy_m
         )
-    grasp = grasp_pose(
+    candidates = grasp_candidates(
         box.pose, box.size_m, robot_xy_m, params.robot.radius_m, params.sim.grasp_standoff_m
     )
+    nav = pull = None
+    any_nav = False
     with clock.measure("motion_plan"):
-        nav = belief.plan(robot_xy_m, grasp[:2], boxes=belief.all_except())
-        pull = None
-        if nav is not None:
+        obstacles = belief.obstacles(belief.all_except(box.name))
+        # The face toward the robot first; another face when that one cannot be reached
+        # or leads to no pull (a wall beside the box, a corner).
+        for grasp in candidates:
+            nav = belief.plan(robot_xy_m, grasp[:2], boxes=belief.all_except())
+            if nav is None:
+                continue
+            any_nav = True
             pull = plan_pull(
-                belief.obstacles(belief.all_except(box.name)),
+                obstacles,
                 belief.spec,
                 grasp[:2],
                 robot_yaw_rad,
@@ -131,7 +141,12 @@ def plan_box_removal(
                 box.size_m,
                 stock_xy_m,
                 params.robot.radius_m,
+                clearance_m=PULL_CLEARANCE_M,
             )
+            if pull is not None:
+                break
+        if pull is None:
+            nav = nav if any_nav else None
     with clock.measure("task_plan"):
         try:
             task = plan_removal(
@@ -140,7 +155,7 @@ def plan_box_removal(
                 no_stock=[box.name] if pull is None else [],
             )
         except TaskPlanningError:
-            return "grasp_unreachable" if nav is None else "no_pull_path"
+            return "grasp_unreachable" if not any_nav else "no_pull_path"
     assert nav is not None and pull is not None
     nav_xy = belief.spec.cells_to_world(nav.cells)
     nav_xy[-1] = grasp[:2]

@@ -308,7 +308,9 @@ class CollectCostsParams:
 
     n: int = _p(100, "samples in the dataset (the paper: 100); a rerun with more continues", ge=1)
     workers: int = _p(2, "parallel worker processes (each its own pybullet client)", ge=1)
-    tier: Literal["simple"] = _p("simple", "simulation tier of the samples")
+    tier: Literal["simple", "realistic"] = _p(
+        "simple", "simulation tier of the samples (and of the network train-cost trains)"
+    )
     scenes: tuple[str, ...] = _p(
         ["train_1", "train_2", "train_3", "train_4"],
         "scenes samples are drawn on (training layouts; never the evaluation ones)",

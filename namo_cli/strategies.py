@@ -20,10 +20,12 @@ from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
 import numpy as np
+from scipy.ndimage import distance_transform_edt
 
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.pathmap import dilated_path
+from namo_cli.interaction import PULL_CLEARANCE_M
 from namo_cli.stock.proposers import StockProposal, StockProposer
 from namo_cli.stock.situation import StockSituation
 from namo_cli.timing import PlanningClock
@@ -112,9 +114,12 @@ def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal |
 def stock_situation(detection: Detection, ctx: StrategyContext) -> StockSituation:
     """The stock-region situation of a detection (visibility, dilated path, box)."""
     spec = ctx.belief.spec
+    # A stock pose keeps the pull's clearance from walls and unseen space: a box set
+    # down flush against a wall cannot be pulled there without scraping it.
+    clear = distance_transform_edt(detection.visible) * spec.resolution_m > PULL_CLEARANCE_M
     return StockSituation(
         spec=spec,
-        visible=detection.visible,
+        visible=detection.visible & clear,
         # The planner's clearance, not the bare radius: a stock pose that leaves exactly
         # the robot's width would make the planner detour round it.
         path_dilated=dilated_path(

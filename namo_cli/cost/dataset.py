@@ -62,6 +62,7 @@ from namo_cli.geometry.social import social_cost_map
 from namo_cli.geometry.visibility import visibility_from_ranges
 from namo_cli.interaction import execute_removal, plan_box_removal
 from namo_cli.params import Params
+from namo_cli.realistic.removal import run_realistic_removal
 from namo_cli.scenes.procedural import generate_scene
 from namo_cli.scenes.raster import SceneGrid, rasterize_scene
 from namo_cli.scenes.registry import resolve_scene
@@ -406,7 +407,18 @@ class SampleRunner:
             ),
         )
         clock = sit.clock
-        planned = plan_box_removal(sit.belief, known, sit.robot_xy, 0.0, stock_xy, p, clock)
+        scene = dataclasses.replace(sit.setup.scene, boxes=(box,))
+        start_pose = (*sit.robot_xy, 0.0)
+        budget = p.collect_costs.removal_budget_s
+        if p.collect_costs.tier == "realistic":
+            # The realistic tier's removal: noisy estimates, the differential-drive base,
+            # load retries and slips (namo_cli.realistic), in a world of its own.
+            planned, outcome = run_realistic_removal(
+                scene, sit.belief, box.name, start_pose, stock_xy, p, clock, index, budget, sit.goal
+            )
+        else:
+            planned = plan_box_removal(sit.belief, known, sit.robot_xy, 0.0, stock_xy, p, clock)
+            outcome = None
         _timings(row, clock)
         if isinstance(planned, str):
             row.update(failure_reason=planned, total_s=row["planning_s"])
@@ -414,17 +426,10 @@ class SampleRunner:
             return row
         row["nav_length_m"] = float(np.hypot(*np.diff(planned.nav_xy, axis=0).T).sum())
         row["pull_length_m"] = planned.pull.length_m
-        scene = dataclasses.replace(sit.setup.scene, boxes=(box,))
-        start_pose = (*sit.robot_xy, 0.0)
-        with World.from_scene(scene, p.robot, p.sim, start_pose=start_pose) as world:
-            outcome = execute_removal(world, known, planned, p, p.collect_costs.removal_budget_s)
-        for action, column in (("load", "load_s"), ("unload", "unload_s")):
-            row[column] = sum(
-                float(a["duration_s"]) for a in outcome.actions if a["action"] == action
-            )
-        navs = [float(a["duration_s"]) for a in outcome.actions if a["action"] == "nav"]
-        row["nav_s"] = navs[0] if navs else 0.0
-        row["pull_s"] = navs[1] if len(navs) > 1 else 0.0
+        if outcome is None:
+            with World.from_scene(scene, p.robot, p.sim, start_pose=start_pose) as world:
+                outcome = execute_removal(world, known, planned, p, budget)
+        _action_times(row, outcome.actions)
         fx, fy, fyaw = outcome.box_final
         off = math.hypot(fx - stock_xy[0], fy - stock_xy[1])
         success = outcome.success and off <= p.collect_costs.stock_tolerance_m
@@ -440,6 +445,19 @@ class SampleRunner:
             wall_s=time.perf_counter() - wall0,
         )
         return row
+
+
+def _action_times(row: dict[str, Any], actions: list[dict[str, Any]]) -> None:
+    """Per-action simulated times: the first nav (to the grasp), loads, the pull (the nav
+    after the last load), unloads; a realistic removal may retry loads in between."""
+    for action, column in (("load", "load_s"), ("unload", "unload_s")):
+        row[column] = sum(float(a["duration_s"]) for a in actions if a["action"] == action)
+    names = [a["action"] for a in actions]
+    navs = [k for k, name in enumerate(names) if name == "nav"]
+    row["nav_s"] = float(actions[navs[0]]["duration_s"]) if navs else 0.0
+    last_load = max((k for k, name in enumerate(names) if name == "load"), default=-1)
+    pulls = [k for k in navs if k > last_load >= 0]
+    row["pull_s"] = float(actions[pulls[0]]["duration_s"]) if pulls else 0.0
 
 
 def _timings(row: dict[str, Any], clock: PlanningClock) -> None:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from scipy.ndimage import distance_transform_edt
 from scipy.signal import fftconvolve
 
 from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
@@ -201,6 +202,7 @@ def plan_pull(
     *,
     nonholonomic: bool = False,
     end_ok: np.ndarray | None = None,
+    clearance_m: float = 0.0,
 ) -> PullPlan | None:
     """Plan the pull of an attached box to its stock pose.
 
@@ -234,6 +236,10 @@ def plan_pull(
     mid_y = (box_pose[1] + stock_xy_m[1]) / 2.0
     centre_rc = spec.world_to_cell(mid_x, mid_y)
     local = crop_window(obstacles, centre_rc, size_px, True)
+    if clearance_m > 0:
+        # Keep the compound footprint this far from obstacles: a box that scrapes a wall
+        # is held back by friction while the robot pulls on, and ends off its stock pose.
+        local = distance_transform_edt(~local) * res <= clearance_m
     top, left = centre_rc[0] - size_px // 2, centre_rc[1] - size_px // 2
     lspec = GridSpec(
         (size_px, size_px),
@@ -371,3 +377,40 @@ def grasp_pose(
     ny = s * normal_local[0] + c * normal_local[1]
     dist = half + robot_radius_m + standoff_m
     return (bx + nx * dist, by + ny * dist, math.atan2(-ny, -nx))
+
+
+def grasp_candidates(
+    box_pose: tuple[float, float, float],
+    box_size_m: tuple[float, float],
+    robot_xy_m: tuple[float, float],
+    robot_radius_m: float,
+    standoff_m: float,
+    lateral_m: tuple[float, ...] = (0.0,),
+) -> list[tuple[float, float, float]]:
+    """Grasp poses on the box's four faces, the face toward the robot first.
+
+    The first is :func:`~namo_cli.planning.motion.grasp_pose`'s choice; the rest follow
+    by the same size-normalised score. Each face is offered at every ``lateral_m``
+    offset along it [m] (the gripper may take a face off its middle, e.g. away from a
+    wall beside the box). Each pose is ``(x, y, yaw)`` with yaw facing the box.
+    """
+    bx, by, yaw = box_pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = robot_xy_m[0] - bx, robot_xy_m[1] - by
+    local = (c * dx + s * dy, -s * dx + c * dy)
+    faces = []
+    for axis in (0, 1):
+        for sign in (1.0, -1.0):
+            score = sign * local[axis] / box_size_m[axis]
+            normal = (sign, 0.0) if axis == 0 else (0.0, sign)
+            faces.append((score, axis == 1, normal, box_size_m[axis] / 2.0))
+    # Ties go to the x faces, as in grasp_pose.
+    faces.sort(key=lambda f: (-f[0], f[1]))
+    out = []
+    for _score, _is_y, (lx, ly), half in faces:
+        nx, ny = c * lx - s * ly, s * lx + c * ly
+        dist = half + robot_radius_m + standoff_m
+        for off in lateral_m:
+            # Along the face: the normal turned a quarter.
+            out.append((bx + nx * dist - ny * off, by + ny * dist + nx * off, math.atan2(-ny, -nx)))
+    return out

@@ -27,49 +27,12 @@ from scipy.ndimage import distance_transform_edt, label
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.interaction import RemovalPlan
 from namo_cli.params import Params
-from namo_cli.planning.motion import PullPlan, plan_pull
+from namo_cli.planning.motion import PullPlan, grasp_candidates, plan_pull
 from namo_cli.planning.task import TaskPlanningError, plan_removal
 from namo_cli.timing import PlanningClock
 
 #: A grasp whose approach is longer than this (and than 3x the straight line) is not local [m].
 LOCAL_NAV_M = 4.0
-
-
-def grasp_candidates(
-    box_pose: tuple[float, float, float],
-    box_size_m: tuple[float, float],
-    robot_xy_m: tuple[float, float],
-    robot_radius_m: float,
-    standoff_m: float,
-    lateral_m: tuple[float, ...] = (0.0,),
-) -> list[tuple[float, float, float]]:
-    """Grasp poses on the box's four faces, the face toward the robot first.
-
-    The first is :func:`~namo_cli.planning.motion.grasp_pose`'s choice; the rest follow
-    by the same size-normalised score. Each face is offered at every ``lateral_m``
-    offset along it [m] (the gripper may take a face off its middle, e.g. away from a
-    wall beside the box). Each pose is ``(x, y, yaw)`` with yaw facing the box.
-    """
-    bx, by, yaw = box_pose
-    c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = robot_xy_m[0] - bx, robot_xy_m[1] - by
-    local = (c * dx + s * dy, -s * dx + c * dy)
-    faces = []
-    for axis in (0, 1):
-        for sign in (1.0, -1.0):
-            score = sign * local[axis] / box_size_m[axis]
-            normal = (sign, 0.0) if axis == 0 else (0.0, sign)
-            faces.append((score, axis == 1, normal, box_size_m[axis] / 2.0))
-    # Ties go to the x faces, as in grasp_pose.
-    faces.sort(key=lambda f: (-f[0], f[1]))
-    out = []
-    for _score, _is_y, (lx, ly), half in faces:
-        nx, ny = c * lx - s * ly, s * lx + c * ly
-        dist = half + robot_radius_m + standoff_m
-        for off in lateral_m:
-            # Along the face: the normal turned a quarter.
-            out.append((bx + nx * dist - ny * off, by + ny * dist + nx * off, math.atan2(-ny, -nx)))
-    return out
 
 
 def plan_realistic_removal(
