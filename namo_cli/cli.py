@@ -14,7 +14,7 @@ from typing import Annotated, Any
 
 import typer
 
-from namo_cli.errors import EXIT_BAD_INPUT, NamoInputError, NotBuiltYetError
+from namo_cli.errors import EXIT_BAD_INPUT, NamoInputError
 from namo_cli.params import Params, describe, load_params
 
 app = typer.Typer(
@@ -130,20 +130,51 @@ def generate_maps(
     _print_summary(_run_stage(ctx, stage.run, scenes=scene, random_count=random))
 
 
-def _not_built(stage: str, issue: int) -> None:
-    _fail(str(NotBuiltYetError(f"`namo {stage}` is not built yet (tracked in issue #{issue})")))
+def _configs(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    return ["paper", "improved"] if text == "both" else [t.strip() for t in text.split(",")]
+
+
+_CONFIG_HELP = "paper | improved | both (params: train_stock.configs)."
 
 
 @app.command("train-stock")
-def train_stock() -> None:
+def train_stock(
+    ctx: typer.Context,
+    config: Annotated[str | None, typer.Option("--config", help=_CONFIG_HELP)] = None,
+    steps: Annotated[
+        int | None, typer.Option("--steps", min=1, help="PPO steps per policy (params: steps).")
+    ] = None,
+    jobs: Annotated[
+        int | None, typer.Option("--jobs", min=1, help="Policies trained at once.")
+    ] = None,
+) -> None:
     """Train the PPO stock-region policies, with and without social cost (Table I)."""
-    _not_built("train-stock", 4)
+    from stages import train_stock as stage
+
+    _print_summary(_run_stage(ctx, stage.run, configs=_configs(config), steps=steps, jobs=jobs))
 
 
 @app.command("eval-stock")
-def eval_stock() -> None:
+def eval_stock(
+    ctx: typer.Context,
+    n: Annotated[
+        int | None,
+        typer.Option(
+            "--n", min=1, help="Test situations on Fig. 4's scenes (params: eval_stock.n)."
+        ),
+    ] = None,
+    heldout_n: Annotated[
+        int | None,
+        typer.Option("--heldout-n", min=1, help="Held-out procedural situations."),
+    ] = None,
+    config: Annotated[str | None, typer.Option("--config", help=_CONFIG_HELP)] = None,
+) -> None:
     """Compare RL, search and sampling stock-region proposers (Table I, Fig. 6)."""
-    _not_built("eval-stock", 4)
+    from stages import eval_stock as stage
+
+    _print_summary(_run_stage(ctx, stage.run, n=n, heldout_n=heldout_n, configs=_configs(config)))
 
 
 _TIER_HELP = "simple | realistic (params: collect_costs.tier)."
