@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
@@ -163,8 +164,13 @@ def run(
                 keep(task, worker.run(task))
                 advance()
         else:
+            # Spawned, not forked: a child forked after torch has started its thread pools
+            # (the fail-fast check above loads the cost network) can deadlock in torch.
             with ProcessPoolExecutor(
-                max_workers=workers, initializer=init_worker, initargs=(params, str(root))
+                max_workers=workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=init_worker,
+                initargs=(params, str(root)),
             ) as pool:
                 futures = {pool.submit(run_in_worker, t): t for t in todo}
                 for future in as_completed(futures):
