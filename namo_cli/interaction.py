@@ -132,17 +132,22 @@ def plan_box_removal(
             if nav is None:
                 continue
             any_nav = True
-            pull = plan_pull(
-                obstacles,
-                belief.spec,
-                grasp[:2],
-                robot_yaw_rad,
-                box.pose,
-                box.size_m,
-                stock_xy_m,
-                params.robot.radius_m,
-                clearance_m=PULL_CLEARANCE_M,
-            )
+            # With clearance where there is room; flush (it may scrape) where there is not,
+            # e.g. along a 1 m corridor.
+            for clearance in (PULL_CLEARANCE_M, 0.0):
+                pull = plan_pull(
+                    obstacles,
+                    belief.spec,
+                    grasp[:2],
+                    robot_yaw_rad,
+                    box.pose,
+                    box.size_m,
+                    stock_xy_m,
+                    params.robot.radius_m,
+                    clearance_m=clearance,
+                )
+                if pull is not None:
+                    break
             if pull is not None:
                 break
         if pull is None:

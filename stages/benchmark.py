@@ -27,7 +27,7 @@ from namo_cli.bench import EpisodeTask, EpisodeWorker, episode_tasks, init_worke
 from namo_cli.errors import NamoInputError
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.params import Params
-from namo_cli.pipeline import stage_id
+from namo_cli.pipeline import code_version, stage_id
 from namo_cli.progress import progress_bar
 from namo_cli.realistic.bench import failure_notes
 from namo_cli.scenes.registry import resolve_scene
@@ -39,11 +39,12 @@ TIERS = ("simple", "realistic")
 
 
 def params_hash(params: Params) -> str:
-    """Hash of the parameters an episode depends on (the master seed excluded)."""
+    """Hash of what an episode depends on: the parameters (the master seed excluded) and
+    the code version, so that a part made by other code is never reused."""
     data = params.to_dict()
     data.pop("seed")
     data.pop("maps", None)
-    text = json.dumps(data, sort_keys=True)
+    text = json.dumps(data, sort_keys=True) + code_version()
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
