@@ -13,9 +13,12 @@ local maps around the candidate, channel first, ``(3, 80, 80) uint8`` in {0, 255
 * otherwise ``p_soc(x, y) + p_step``: ``-social cost`` at the new pose (``w scost``; 0
   ``w/o scost``) and ``p_step = -1``.
 
-At most ``N = 30`` steps (``max_episode_steps``). Everything the candidate can reach in
-``N`` moves is cropped once per episode into a :class:`LocalSituation` (two boolean maps
-and one correlation of the envelope with the "bad" cells), so a step is two slices:
+At most ``N = 30`` steps (``max_episode_steps``). :meth:`StockRegionEnv.action_masks`
+(sb3-contrib's MaskablePPO) masks the moves that would be refused and, with
+``mask_revisits``, the moves back to a pose visited in the episode, so that a memoryless
+deterministic policy cannot cycle. Everything the candidate can reach in ``N`` moves is
+cropped once per episode into a :class:`LocalSituation` (two boolean maps, and the "bad"
+cell counts under the envelope at every lattice pose, ~0.3 ms), so a step is two slices:
 ~10 us, numpy only. The RL proposer rolls its policy out on the same object, so training
 and use see exactly the same dynamics.
 """
@@ -23,9 +26,10 @@ and use see exactly the same dynamics.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
+import numba
 import numpy as np
 from gymnasium import spaces
 
@@ -40,8 +44,8 @@ ACTION_NAMES: tuple[str, ...] = ("up", "left", "right", "down")
 _PATH_UNIT = 1 << 16
 
 
-def _run_bounds(kernel: np.ndarray) -> list[tuple[int, int, int]]:
-    """``(row, first col, last col + 1)`` of each non-empty kernel row.
+def _run_bounds(kernel: np.ndarray) -> np.ndarray:
+    """``(K', 3) int``: ``(row, first col, last col + 1)`` of each non-empty kernel row.
 
     A rasterised rectangle is convex, so each of its rows is one run of cells.
     """
@@ -50,7 +54,35 @@ def _run_bounds(kernel: np.ndarray) -> list[tuple[int, int, int]]:
         cols = np.flatnonzero(row)
         if cols.size:
             runs.append((u, int(cols[0]), int(cols[-1]) + 1))
-    return runs
+    return np.asarray(runs, dtype=np.int64).reshape(-1, 3)
+
+
+@numba.njit(cache=True)
+def _lattice_hits(visi, path, tops, runs, path_unit):
+    """Bad cells under the envelope at every lattice pose, by row prefix sums.
+
+    ``out[i, j]`` = unseen/obstacle cells + ``path_unit`` x dilated-path cells under the
+    envelope whose top-left corner is ``(tops[i], tops[j])`` in the crop.
+    """
+    h, w = visi.shape
+    cum = np.zeros((h, w + 1), dtype=np.int32)
+    for r in range(h):
+        acc = 0
+        for x in range(w):
+            if not visi[r, x]:
+                acc += 1
+            if path[r, x]:
+                acc += path_unit
+            cum[r, x + 1] = acc
+    n = tops.shape[0]
+    out = np.zeros((n, n), dtype=np.int32)
+    for k in range(runs.shape[0]):
+        u, c0, c1 = runs[k, 0], runs[k, 1], runs[k, 2]
+        for i in range(n):
+            r = tops[i] + u
+            for j in range(n):
+                out[i, j] += cum[r, tops[j] + c1] - cum[r, tops[j] + c0]
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,9 +97,10 @@ class LocalSituation:
         step_px: One move [px].
         max_steps: ``N``, the lattice half-width in moves.
         window_px: Side of the observation [px].
-        path_u8: ``(S, S) uint8`` ``M_path`` x 255 around the box, ``S = 2 (N step + W/2)``.
-        visi_u8: ``(S, S) uint8`` ``M_visi`` x 255.
-        enve_u8: ``(W, W) uint8`` ``M_enve`` x 255.
+        path_free: ``(S, S) bool`` ``M_path`` around the box (False on the dilated path),
+            ``S = 2 (N step + W/2)``.
+        visi: ``(S, S) bool`` ``M_visi`` (True = seen free space).
+        enve: ``(W, W) bool`` ``M_enve``, centred.
         clear: ``(L, L) bool``, ``L = 2 N + 1``: the envelope at this lattice offset lies
             in visible free space (constraint 1).
         valid: ``(L, L) bool``: clear and off the dilated path (constraints 1 and 2).
@@ -78,9 +111,9 @@ class LocalSituation:
     step_px: int
     max_steps: int
     window_px: int
-    path_u8: np.ndarray
-    visi_u8: np.ndarray
-    enve_u8: np.ndarray
+    path_free: np.ndarray
+    visi: np.ndarray
+    enve: np.ndarray
     clear: np.ndarray
     valid: np.ndarray
     social: np.ndarray
@@ -89,7 +122,7 @@ class LocalSituation:
     def from_situation(
         cls, situation: StockSituation, step_px: int, max_steps: int, window_px: int
     ) -> LocalSituation:
-        """Crop ``situation`` around its box (~0.5 ms).
+        """Crop ``situation`` around its box (~0.3 ms).
 
         Raises:
             ValueError: The box does not fit in half the window.
@@ -104,32 +137,23 @@ class LocalSituation:
         kh = kernel.shape[0] // 2
         if kh + 1 > half_w:
             raise ValueError(f"a {kernel.shape[0]} px box does not fit a {window_px} px window")
-        # Counts of bad cells under the envelope at every lattice pose, both constraints
-        # at once: unseen/obstacle cells count 1, dilated-path cells count _PATH_UNIT.
-        bad = (~visi).astype(np.int32) + path.astype(np.int32) * _PATH_UNIT
-        cum = np.zeros((side, side + 1), dtype=np.int32)
-        np.cumsum(bad, axis=1, out=cum[:, 1:])
+        # Both constraints at once: unseen/obstacle cells count 1, path cells _PATH_UNIT.
         lattice = (np.arange(2 * max_steps + 1) - max_steps) * step_px
         tops = reach + half_w - kh + lattice
-        hits = np.zeros((lattice.size, lattice.size), dtype=np.int32)
-        for u, c0, c1 in _run_bounds(kernel):
-            rows = cum[tops + u]
-            hits += rows[:, tops + c1] - rows[:, tops + c0]
-        clear = hits % _PATH_UNIT == 0
-        valid = hits == 0
-        m_enve = np.zeros((window_px, window_px), dtype=np.uint8)
-        m_enve[half_w - kh : half_w + kh + 1, half_w - kh : half_w + kh + 1] = kernel * 255
+        hits = _lattice_hits(visi, path, tops, _run_bounds(kernel), _PATH_UNIT)
+        m_enve = np.zeros((window_px, window_px), dtype=bool)
+        m_enve[half_w - kh : half_w + kh + 1, half_w - kh : half_w + kh + 1] = kernel
         social = crop_window(situation.social_cost, box, 2 * reach + 1, 0.0)[::step_px, ::step_px]
         return cls(
             situation=situation,
             step_px=step_px,
             max_steps=max_steps,
             window_px=window_px,
-            path_u8=np.where(path, 0, 255).astype(np.uint8),
-            visi_u8=visi.astype(np.uint8) * 255,
-            enve_u8=m_enve,
-            clear=clear,
-            valid=valid,
+            path_free=~path,
+            visi=visi,
+            enve=m_enve,
+            clear=hits % _PATH_UNIT == 0,
+            valid=hits == 0,
             social=np.ascontiguousarray(social, dtype=np.float32),
         )
 
@@ -157,13 +181,28 @@ class LocalSituation:
         reach = self.step_px * self.max_steps
         r0, c0 = reach + a * self.step_px, reach + b * self.step_px
         w = self.window_px
-        path = self.path_u8[r0 : r0 + w, c0 : c0 + w]
-        return np.stack([path, self.enve_u8, self.visi_u8[r0 : r0 + w, c0 : c0 + w]])
+        planes = (
+            self.path_free[r0 : r0 + w, c0 : c0 + w],
+            self.enve,
+            self.visi[r0 : r0 + w, c0 : c0 + w],
+        )
+        return np.stack(planes).view(np.uint8) * np.uint8(255)
 
-    def action_mask(self, a: int, b: int) -> np.ndarray:
-        """``(4,) bool``: moves that are not refused; all True when every move is."""
-        mask = np.array([self.is_clear(a + int(m[0]), b + int(m[1])) for m in MOVES])
-        return mask if mask.any() else np.ones(4, dtype=bool)
+    def action_mask(
+        self, a: int, b: int, visited: set[tuple[int, int]] | None = None
+    ) -> np.ndarray:
+        """``(4,) bool``: moves that are not refused (and, given ``visited``, lead to a
+        pose not visited yet, unless every clear move does); all True when every move
+        is refused."""
+        targets = [(a + int(m[0]), b + int(m[1])) for m in MOVES]
+        mask = np.array([self.is_clear(*t) for t in targets])
+        if not mask.any():
+            return np.ones(4, dtype=bool)
+        if visited:
+            fresh = mask & np.array([t not in visited for t in targets])
+            if fresh.any():
+                return fresh
+        return mask
 
     def steps_to_valid(self) -> int | None:
         """Fewest moves to a valid pose (exact breadth-first search), or ``None`` beyond N.
@@ -211,9 +250,11 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         refusal_penalty: Reward of a refused move.
         step_penalty: ``p_step``.
         indices: Situations of ``bank`` to draw from (e.g. the feasible ones); all if None.
+        mask_revisits: :meth:`action_masks` also masks moves back to a pose visited in
+            this episode (a memoryless deterministic policy cannot cycle then).
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(
         self,
@@ -225,6 +266,7 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         refusal_penalty: float = -5.0,
         step_penalty: float = -1.0,
         indices: np.ndarray | None = None,
+        mask_revisits: bool = False,
     ) -> None:
         if bank is None:
             from namo_cli.stock.situations import demo_bank
@@ -237,6 +279,8 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         self.max_steps = int(max_steps)
         self.refusal_penalty = float(refusal_penalty)
         self.step_penalty = float(step_penalty)
+        self.mask_revisits = bool(mask_revisits)
+        self.visited: set[tuple[int, int]] = set()
         self.indices = np.arange(len(bank)) if indices is None else np.asarray(indices)
         if self.indices.size == 0:
             raise ValueError("the environment has no situation to draw")
@@ -260,6 +304,7 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
             self.bank.situation(self.index), self.step_px, self.max_steps, self.window_px
         )
         self.offset = (0, 0)
+        self.visited = {(0, 0)}
         return self.local.observation(0, 0), {"index": self.index}
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -272,6 +317,7 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
             info = {"refused": True, "valid": False, "offset": self.offset}
             return local.observation(*self.offset), self.refusal_penalty, False, False, info
         self.offset = (a, b)
+        self.visited.add(self.offset)
         if local.is_valid(a, b):
             info = {"refused": False, "valid": True, "offset": self.offset}
             return local.observation(a, b), 0.0, True, False, info
@@ -280,7 +326,8 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         return local.observation(a, b), p_soc + self.step_penalty, False, False, info
 
     def action_masks(self) -> np.ndarray:
-        """``(4,) bool`` moves that are not refused (for sb3-contrib's MaskablePPO)."""
+        """``(4,) bool`` moves that are not refused (for sb3-contrib's MaskablePPO);
+        with ``mask_revisits``, nor back to a visited pose while another is possible."""
         if self.local is None:
             return np.ones(4, dtype=bool)
-        return self.local.action_mask(*self.offset)
+        return self.local.action_mask(*self.offset, self.visited if self.mask_revisits else None)

@@ -26,6 +26,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import binary_closing
 
 from namo_cli.geometry.astar import shortest_path
 from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
@@ -139,7 +140,8 @@ def _detection_index(
     hit_zone[:-1, :] |= box[1:, :]
     hit_zone[:, 1:] |= box[:, :-1]
     hit_zone[:, :-1] |= box[:, 1:]
-    for k in np.flatnonzero(near <= detect_m):
+    clear_of_box = near > params.robot.radius_m + 0.05
+    for k in np.flatnonzero((near <= detect_m) & clear_of_box):
         x, y = spec.cell_to_world(*cells[k])
         ranges = grid_lidar_ranges(blocking, spec, x, y, len(angles), detect_m + res)
         ends_x = x + np.minimum(ranges, detect_m) * np.cos(angles)
@@ -151,6 +153,47 @@ def _detection_index(
         if hit_zone[rows[ok].astype(int), cols[ok].astype(int)].any():
             return int(k)
     return None
+
+
+def seen_free_space(
+    static: np.ndarray,
+    box: np.ndarray,
+    spec: GridSpec,
+    robot_xy_m: tuple[float, float],
+    params: Params,
+) -> np.ndarray:
+    """``M_visi`` before cropping: :func:`visibility_map`, its one-cell notches closed.
+
+    The lidar polygon's chords between rays that hit a rotated box's staircase outline
+    cut off single free cells in front of its visible faces. Such a cell, unseen only on
+    the grid, makes every move of the candidate a refused one (measured on 60 situations
+    of the training cases: 51 had no clear first move, 16 after the closing, those in
+    real shadows; a valid pose within 30 moves of 2 px rose from 17 % to 69 % of them,
+    boxes then anywhere on the path). A 3x3 closing of the seen set, kept to free cells,
+    fills them and moves a shadow's staircase edge by at most one cell.
+
+    Args:
+        static: ``(H, W) bool`` static obstacles.
+        box: ``(H, W) bool`` the box's footprint (blocks rays, counts as clear).
+        spec: The grid.
+        robot_xy_m: Sensor position [m].
+        params: Lidar rays and range.
+
+    Returns:
+        ``(H, W) bool``, True = seen free space or the box's own footprint.
+    """
+    seen = visibility_map(
+        static,
+        box,
+        box,
+        spec,
+        robot_xy_m[0],
+        robot_xy_m[1],
+        params.sensing.lidar_rays,
+        params.sensing.lidar_range_m,
+    )
+    closed = binary_closing(seen, structure=np.ones((3, 3), dtype=bool), border_value=0)
+    return seen | (closed & ~static & ~box)
 
 
 def sample_situation(
@@ -187,8 +230,9 @@ def sample_situation(
         yaw = float(rng.uniform(0.0, np.pi / 2)) if ctx.box_yaw_rad is None else ctx.box_yaw_rad
         half_diag = float(np.hypot(*size)) / 2.0
         arc = _arc_lengths(path.cells, res)
-        # The robot must not start on the box, and the box must leave the goal reachable.
-        lo = params.robot.radius_m + half_diag + 0.1
+        # The robot meets the box while navigating, at about the detection range (IV-A.1);
+        # the box leaves the goal reachable.
+        lo = params.sensing.detection_range_m + half_diag
         hi = arc[-1] - params.robot.radius_m - half_diag - 0.1
         if hi <= lo:
             continue
@@ -201,16 +245,7 @@ def sample_situation(
         if k_robot is None:
             continue
         rx, ry = spec.cell_to_world(*path.cells[k_robot])
-        visible = visibility_map(
-            ctx.static,
-            box,
-            box,
-            spec,
-            rx,
-            ry,
-            params.sensing.lidar_rays,
-            params.sensing.lidar_range_m,
-        )
+        visible = seen_free_space(ctx.static, box, spec, (rx, ry), params)
         return StockSituation(
             spec=spec,
             visible=visible,
@@ -277,6 +312,33 @@ class SituationBank:
         )
 
 
+def bank_from_situations(
+    situations: Sequence[StockSituation], names: Sequence[str] | None = None
+) -> SituationBank:
+    """A bank holding the given situations, one scene entry each.
+
+    Args:
+        situations: Situations (e.g. hand-made ones, or detections from a simulation).
+        names: Scene name of each (``situation_<k>`` by default).
+    """
+    names = list(names) if names is not None else [f"situation_{k}" for k in range(len(situations))]
+    return SituationBank(
+        scene_names=tuple(names),
+        specs=tuple(s.spec for s in situations),
+        social=tuple(np.asarray(s.social_cost, dtype=np.float16) for s in situations),
+        scene_index=np.arange(len(situations), dtype=np.int32),
+        visible_bits=tuple(
+            np.packbits(np.asarray(s.visible, dtype=bool).ravel()) for s in situations
+        ),
+        path_bits=tuple(
+            np.packbits(np.asarray(s.path_dilated, dtype=bool).ravel()) for s in situations
+        ),
+        box_pose=np.asarray([s.box_pose for s in situations], dtype=float).reshape(-1, 3),
+        box_size_m=np.asarray([s.box_size_m for s in situations], dtype=float).reshape(-1, 2),
+        robot_xy_m=np.asarray([s.robot_xy_m for s in situations], dtype=float).reshape(-1, 2),
+    )
+
+
 def build_bank(
     contexts: Sequence[SceneContext],
     n: int,
@@ -336,15 +398,47 @@ def build_bank(
     )
 
 
+#: Fig. 5's four training cases.
+TRAINING_SCENES: tuple[str, ...] = ("train_1", "train_2", "train_3", "train_4")
+
+
+def named_contexts(
+    names: Sequence[str], params: Params, use_scene_box: bool = False
+) -> list[SceneContext]:
+    """Contexts of shipped scenes (start and goal in their regions)."""
+    from namo_cli.scenes.registry import resolve_scene
+
+    return [scene_context(resolve_scene(n), params, use_scene_box=use_scene_box) for n in names]
+
+
+def procedural_contexts(
+    rng: np.random.Generator, count: int, params: Params, prefix: str
+) -> list[SceneContext]:
+    """Contexts of ``count`` procedural maps (start and goal anywhere on them)."""
+    from namo_cli.scenes.procedural import generate_scene
+
+    return [
+        scene_context(
+            generate_scene(rng, params.maps.procedural, f"{prefix}_{i:03d}"), params, anywhere=True
+        )
+        for i in range(count)
+    ]
+
+
+def mixed_weights(n_named: int, n_procedural: int, named_share: float) -> list[float]:
+    """Per-scene draw weights giving the named scenes ``named_share`` of the situations."""
+    if n_procedural == 0:
+        return [1.0] * n_named
+    if n_named == 0:
+        return [1.0] * n_procedural
+    return [named_share / n_named] * n_named + [(1.0 - named_share) / n_procedural] * n_procedural
+
+
 def demo_bank(n: int = 16, seed: int = 0) -> SituationBank:
     """A small bank on Fig. 5's four training cases, with default parameters.
 
     What ``gymnasium.make("namo/StockRegion-v0")`` draws from when given no bank.
     """
-    from namo_cli.scenes.registry import resolve_scene
-
     params = Params()
-    contexts = [
-        scene_context(resolve_scene(name), params) for name in ("train_1", "train_2", "train_3", "train_4")
-    ]
+    contexts = named_contexts(TRAINING_SCENES, params)
     return build_bank(contexts, n, np.random.default_rng(seed), params)
