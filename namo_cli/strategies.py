@@ -227,8 +227,20 @@ class OursStrategy:
                 drop = drop_off_xy(detection, stock, ctx)
                 placed = KnownBox(box.name, (stock.x_m, stock.y_m, box.pose[2]), box.size_m)
                 rest = _remaining_length_m(ctx.belief, placed, drop, detection.goal_xy_m)
+                if math.isinf(rest):
+                    # The translated drop-off can land beyond a wall when the pull turns, and
+                    # a grid plan may not squeeze past the stored box where the proposer's
+                    # test says it fits: the rest of the current path, from the box on.
+                    rest = _path_after_m(detection.path, box, ctx.belief.spec)
                 removal_s = predicted + rest / ctx.speed_mps
         return choose(bypass_s, removal_s, detour, stock)
+
+
+def _path_after_m(path: GridPath, box: KnownBox, spec: Any) -> float:
+    """Length [m] of ``path`` from its cell nearest the box to its end."""
+    xy = spec.cells_to_world(path.cells)
+    k = int(np.argmin(np.hypot(xy[:, 0] - box.pose[0], xy[:, 1] - box.pose[1])))
+    return float(np.hypot(*np.diff(xy[k:], axis=0).T).sum()) if k < len(xy) - 1 else 0.0
 
 
 def _remaining_length_m(
