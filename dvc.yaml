@@ -25,9 +25,11 @@ stages:
     outs:
       - artifacts/costs/dataset.parquet:
           persist: true   # resumable: a rerun with a larger n continues
+      - artifacts/costs/dataset_realistic.parquet:
+          persist: true
   train-cost:
     cmd: namo train-cost && namo train-cost --tier realistic
-    deps: [namo_cli, stages, artifacts/costs/dataset.parquet]
+    deps: [namo_cli, stages, artifacts/costs/dataset.parquet, artifacts/costs/dataset_realistic.parquet]
     params: [seed, cost, collect_costs, train_cost]
     outs:
       - artifacts/costs/cost_net.pt

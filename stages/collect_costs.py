@@ -40,6 +40,7 @@ from namo_cli.cost.dataset import (
 )
 from namo_cli.errors import ParamsError
 from namo_cli.params import Params
+from namo_cli.pipeline import stage_id
 from namo_cli.progress import progress_bar
 
 STAGE = "collect-costs"
@@ -157,7 +158,7 @@ def run(
     check_scenes(params)
     make_proposer(params, root)  # fail now, not in a worker, when it cannot be built
     paths = ArtifactPaths(root)
-    path = dataset_path(root)
+    path = dataset_path(root, cc.tier)
     existing = _existing(path, params)
     rows: list[dict[str, Any]] = [] if existing is None else existing.to_dict("records")
     done = {int(r["sample_index"]) for r in rows if r["tier"] == cc.tier}
@@ -204,16 +205,5 @@ def run(
         "wall_s": wall,
         "seconds_per_new_sample": wall / len(new) if new else None,
     }
-    sections = (
-        "seed",
-        "grid",
-        "robot",
-        "sensing",
-        "social",
-        "sim",
-        "stock",
-        "cost",
-        "collect_costs",
-    )
-    write_meta(paths, STAGE, {k: params.to_dict()[k] for k in sections}, [], [path], summary)
+    write_meta(paths, stage_id(STAGE, cc.tier), params, [], [path], summary)
     return summary

@@ -36,6 +36,7 @@ from namo_cli.cost.training import (
 )
 from namo_cli.errors import NamoInputError
 from namo_cli.params import Params
+from namo_cli.pipeline import stage_id
 from namo_cli.progress import progress_bar
 
 STAGE = "train-cost"
@@ -100,7 +101,7 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
     if epochs is not None:
         cfg = dataclasses.replace(cfg, epochs=epochs)
     tier = params.collect_costs.tier
-    data_path = dataset_path(root)
+    data_path = dataset_path(root, tier)
     frame = read_parquet(data_path, "collect-costs")
     mine = frame[frame["tier"] == tier]
     ok = mine[mine["success"]].reset_index(drop=True)
@@ -163,8 +164,8 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
     _scatter(out["scatter"], (times[test], test_pred), (times, cv_pred) if cv is not None else None)
     write_meta(
         ArtifactPaths(root),
-        STAGE,
-        {"seed": params.seed, "train_cost": params.to_dict()["train_cost"], "tier": tier},
+        stage_id(STAGE, tier),
+        params,
         [data_path],
         list(out.values()),
         {k: v for k, v in metrics.items() if k not in ("test_sample_index", "train_cost")},

@@ -533,6 +533,10 @@ def masks_of(frame: pd.DataFrame) -> np.ndarray:
     return out
 
 
-def dataset_path(root: Path) -> Path:
-    """``<root>/costs/dataset.parquet``."""
-    return root / "costs" / "dataset.parquet"
+def dataset_path(root: Path, tier: str = "simple") -> Path:
+    """``<root>/costs/dataset.parquet`` (``dataset_<tier>.parquet`` for another tier).
+
+    One file per tier, so that collecting one tier never makes the other's network stale.
+    """
+    suffix = "" if tier == "simple" else f"_{tier}"
+    return root / "costs" / f"dataset{suffix}.parquet"
