@@ -61,6 +61,9 @@ def test_ctrl_c_is_one_clear_note_and_exit_130(tmp_path: Path) -> None:
         ),
         stderr=subprocess.PIPE,
         text=True,
+        # A shell that starts jobs in the background (CI runners may) leaves SIGINT
+        # ignored, and Python then installs no KeyboardInterrupt: give Ctrl-C back.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     wait_for(lambda: len(list((tmp_path / "benchmark" / "parts").glob("*.json"))) >= 1)
     proc.send_signal(signal.SIGINT)
