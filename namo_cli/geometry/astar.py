@@ -42,7 +42,8 @@ class GridPath:
 
 
 @numba.njit(cache=True)
-def _heap_push(keys, vals, size, key, val):
+def heap_push(keys, vals, size, key, val):
+    """Push ``(key, val)`` on a binary min-heap stored in ``keys``/``vals``; the new size."""
     i = size
     keys[i] = key
     vals[i] = val
@@ -57,7 +58,8 @@ def _heap_push(keys, vals, size, key, val):
 
 
 @numba.njit(cache=True)
-def _heap_pop(keys, vals, size):
+def heap_pop(keys, vals, size):
+    """Pop the smallest key's value from the heap; ``(value, new size)``."""
     top = vals[0]
     size -= 1
     keys[0] = keys[size]
@@ -91,10 +93,10 @@ def _astar_kernel(free, sr, sc, gr, gc, moves):
     start = sr * w + sc
     goal = gr * w + gc
     g[start] = 0.0
-    size = _heap_push(keys, vals, 0, 0.0, start)
+    size = heap_push(keys, vals, 0, 0.0, start)
     sqrt2 = math.sqrt(2.0)
     while size > 0:
-        node, size = _heap_pop(keys, vals, size)
+        node, size = heap_pop(keys, vals, size)
         if closed[node]:
             continue
         if node == goal:
@@ -125,7 +127,7 @@ def _astar_kernel(free, sr, sc, gr, gc, moves):
                 ar = abs(nr - gr)
                 ac = abs(nc - gc)
                 heur = max(ar, ac) + (sqrt2 - 1.0) * min(ar, ac)
-                size = _heap_push(keys, vals, size, cand + heur, nb)
+                size = heap_push(keys, vals, size, cand + heur, nb)
     return g[goal], parent
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from scipy.ndimage import distance_transform_edt
 from scipy.signal import fftconvolve
 
+from namo_cli.geometry.astar import heap_pop, heap_push
 from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
 
 
@@ -104,24 +105,7 @@ def _lattice_astar(free, start, goals, rot_cost, sweep_free, move_ok):
     vals[0] = start
     found = -1
     while size > 0:
-        # pop
-        node = vals[0]
-        size -= 1
-        keys[0] = keys[size]
-        vals[0] = vals[size]
-        i = 0
-        while True:
-            left = 2 * i + 1
-            if left >= size:
-                break
-            child = left
-            if left + 1 < size and keys[left + 1] < keys[left]:
-                child = left + 1
-            if keys[i] <= keys[child]:
-                break
-            keys[child], keys[i] = keys[i], keys[child]
-            vals[child], vals[i] = vals[i], vals[child]
-            i = child
+        node, size = heap_pop(keys, vals, size)
         if closed[node]:
             continue
         if is_goal[node]:
@@ -173,18 +157,7 @@ def _lattice_astar(free, start, goals, rot_cost, sweep_free, move_ok):
                     ac = abs(nc - goal_rc[q, 1])
                     hq = max(ar, ac) + (sqrt2 - 1.0) * min(ar, ac)
                     best = min(best, hq)
-                # push
-                j = size
-                keys[j] = cand + best
-                vals[j] = nb
-                size += 1
-                while j > 0:
-                    p = (j - 1) >> 1
-                    if keys[p] <= keys[j]:
-                        break
-                    keys[p], keys[j] = keys[j], keys[p]
-                    vals[p], vals[j] = vals[j], vals[p]
-                    j = p
+                size = heap_push(keys, vals, size, cand + best, nb)
     return found, parent, g
 
 
