@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal, Protocol
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
@@ -29,6 +29,9 @@ from namo_cli.interaction import PULL_CLEARANCE_M
 from namo_cli.stock.proposers import StockProposal, StockProposer
 from namo_cli.stock.situation import StockSituation
 from namo_cli.timing import PlanningClock
+
+if TYPE_CHECKING:  # the cost network (torch) loads only when `ours` is built
+    from namo_cli.cost.estimator import CostEstimator
 
 Action = Literal["bypass", "remove", "fail"]
 
@@ -161,22 +164,6 @@ class RemovalStrategy:
         return _bypass_decision(plan_detour(detection, ctx), ctx.speed_mps, "no stock region found")
 
 
-class RemovalTimeEstimator(Protocol):
-    """Predicts a removal's time [s] (planning + execution, from detection to unload)."""
-
-    def predict_s(
-        self,
-        static: np.ndarray,
-        spec: Any,
-        robot_xy_m: tuple[float, float],
-        box_pose: tuple[float, float, float],
-        box_size_m: tuple[float, float],
-        stock_xy_m: tuple[float, float],
-    ) -> float:
-        """Predicted removal time [s]."""
-        ...
-
-
 def drop_off_xy(
     detection: Detection, stock: StockProposal, ctx: StrategyContext
 ) -> tuple[float, float]:
@@ -205,7 +192,7 @@ class OursStrategy:
         estimator: The removal-time estimator (the cost network).
     """
 
-    estimator: RemovalTimeEstimator
+    estimator: CostEstimator
     name: str = "ours"
 
     def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
