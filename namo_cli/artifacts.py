@@ -1,4 +1,4 @@
-"""Every artifact path, from one artifacts root; atomic writes; ``meta.json``.
+"""Every artifact path, from one artifacts root; atomic writes; JSON-safe records.
 
 A stage writes only under its own ``<root>/<stage_dir>/``. Writes go to a temporary
 file in the same directory and are renamed into place (``os.replace`` is atomic on
@@ -10,17 +10,17 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import tempfile
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
-from namo_cli import __version__
 from namo_cli.errors import MissingArtifactError
 
 
@@ -48,6 +48,22 @@ class ArtifactPaths:
 
     def run_record(self, scene: str, strategy: str, seed: int) -> Path:
         return self.stage_dir("run") / f"{scene}_{strategy}_seed{seed}.json"
+
+    # collect-costs, train-cost: one set of files per tier (``suffix``: the tier's
+    # ``file_suffix``, empty for the paper's first tier)
+    def cost_dataset(self, suffix: str = "") -> Path:
+        """The removal-time dataset of a tier: one file per tier, so that collecting one
+        tier never makes the other's estimator stale."""
+        return self.stage_dir("collect-costs") / f"dataset{suffix}.parquet"
+
+    def cost_net(self, suffix: str = "") -> Path:
+        return self.stage_dir("train-cost") / f"cost_net{suffix}.pt"
+
+    def cost_metrics(self, suffix: str = "") -> Path:
+        return self.stage_dir("train-cost") / f"metrics{suffix}.json"
+
+    def cost_scatter(self, suffix: str = "") -> Path:
+        return self.stage_dir("train-cost") / f"cost_scatter{suffix}.png"
 
     def meta(self, stage: str) -> Path:
         """``meta.<stage>.json``: stages that share a directory keep separate records."""
@@ -131,45 +147,29 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def write_meta(
-    paths: ArtifactPaths,
-    stage: str,
-    params: Any,
-    inputs: list[Path],
-    outputs: list[Path],
-    summary: dict[str, Any],
-) -> Path:
-    """Record what a stage ran with: its parameters, input hashes, code version, time.
+def json_safe(obj: Any) -> Any:
+    """``obj`` as standard JSON data: NaN as null, infinities as ``"inf"`` / ``"-inf"``,
+    tuples as lists, numpy scalars and arrays as Python numbers and lists."""
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float):
+        if math.isnan(obj):
+            return None
+        if math.isinf(obj):
+            return "inf" if obj > 0 else "-inf"
+        return obj
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
 
-    ``namo repro`` skips a stage whose record still matches (see :mod:`namo_cli.pipeline`).
 
-    Args:
-        paths: Artifact paths.
-        stage: Pipeline stage id (the command, ``-realistic`` for that tier).
-        params: The :class:`~namo_cli.params.Params` it ran with (the sections the stage
-            reads are recorded), or plain data for a stage outside the pipeline.
-        inputs: Input artifact files; each is hashed.
-        outputs: Output files the stage wrote.
-        summary: The stage's summary (counts, timings).
-
-    Returns:
-        The path of the written ``meta.json``.
-    """
-    from namo_cli.params import Params
-    from namo_cli.pipeline import STAGES, code_version, stage_params
-
-    if isinstance(params, Params):
-        params = stage_params(params, stage) if stage in STAGES else params.to_dict()
-    meta = {
-        "stage": stage,
-        "namo_version": __version__,
-        "code_version": code_version(),
-        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "params": params,
-        "inputs": {str(p.relative_to(paths.root)): file_sha256(p) for p in inputs},
-        "outputs": sorted(str(p.relative_to(paths.root)) for p in outputs),
-        "summary": summary,
-    }
-    target = paths.meta(stage)
-    write_json(target, meta)
-    return target
+def params_digest(data: dict[str, Any], salt: str = "") -> str:
+    """A short stable hash of parameter data (and ``salt``, e.g. the code version): the
+    key under which resumable results are reused, so that results made with other
+    parameters are never mixed in."""
+    text = json.dumps(data, sort_keys=True) + salt
+    return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -7,15 +7,27 @@ at the pose the robot estimates (exact in the simple tier).
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
+from scipy.ndimage import binary_dilation
 
 from namo_cli.geometry.astar import GridPath, shortest_path
 from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
 from namo_cli.geometry.inflate import distance_to_obstacles_m
+from namo_cli.geometry.visibility import visibility_from_ranges
 from namo_cli.scenes.raster import nearest_free_cell
+
+
+class Scan(Protocol):
+    """What the visible area needs of a lidar scan (:class:`namo_cli.sim.lidar.LidarScan`)."""
+
+    origin_xy: tuple[float, float]
+    angles_rad: np.ndarray
+    ranges_m: np.ndarray
+    max_range_m: float
 
 
 @dataclass(frozen=True)
@@ -99,6 +111,52 @@ class Belief:
         if start is None or not self.spec.contains(*goal_rc) or not free[goal_rc]:
             return None
         return shortest_path(free, start, goal_rc, self.spec.resolution_m)
+
+    def with_box(self, placed: KnownBox) -> Belief:
+        """A copy of this map with ``placed`` known and decided about: the map as it will
+        be once that box is put down there (the original is not changed)."""
+        trial = Belief(self.spec, self.static, self.robot_radius_m, self.margin_m)
+        trial.boxes = {**self.boxes, placed.name: placed}
+        trial.avoid = set(self.avoid) | {placed.name}
+        return trial
+
+    def visible_area(
+        self,
+        scans: Sequence[Scan],
+        name: str,
+        *,
+        origin_xy: tuple[float, float] | None = None,
+        range_slack_m: float = 0.0,
+        band_m: float = 0.0,
+    ) -> np.ndarray:
+        """``(H, W) bool`` free space seen at the detection of box ``name`` (``M_visi``).
+
+        The union over ``scans`` of what their rays cross, clipped at the known map (the
+        static map and every known box but ``name``); the box's own footprint counts as
+        clear, since it is the thing being moved.
+
+        Args:
+            scans: One scan, or the last few (a noisy scan leaves holes).
+            name: The detected box.
+            origin_xy: Where the rays start [m]; each scan's own origin when None.
+            range_slack_m: Added to every range (the lidar noise's spread) [m].
+            band_m: The union is widened by this much and clipped at the known map
+                again (the position estimate's spread: a pose error shifts the whole scan
+                against the map) [m].
+        """
+        occupied = self.obstacles(self.all_except(name))
+        visible = np.zeros(self.spec.shape, dtype=bool)
+        for sc in scans:
+            ranges = sc.ranges_m
+            if range_slack_m > 0.0:
+                ranges = np.minimum(ranges + range_slack_m, sc.max_range_m)
+            x, y = sc.origin_xy if origin_xy is None else origin_xy
+            seen = visibility_from_ranges(ranges, sc.angles_rad, x, y, self.spec, occupied=occupied)
+            visible = seen if len(scans) == 1 else visible | seen
+        band_px = int(round(band_m / self.spec.resolution_m))
+        if band_px > 0:
+            visible = binary_dilation(visible, iterations=band_px) & ~occupied
+        return visible | (self.box_mask(name) & ~self.static)
 
     def path_blocked_by(self, name: str, path_cells: np.ndarray) -> bool:
         """Whether the robot, following ``path_cells``, would touch box ``name``."""

@@ -298,6 +298,7 @@ def run_episode(
     ] = False,
 ) -> None:
     """Run one episode on one scene with one strategy, and draw it (artifacts/runs/)."""
+    from namo_cli.artifacts import json_safe
     from stages import run_episode as stage
 
     c = _context(ctx)
@@ -306,7 +307,7 @@ def run_episode(
         ctx, stage.run, scene=scene, strategy=strategy, seed=episode_seed, gui=gui, tier=tier
     )
     if as_json:
-        typer.echo(json.dumps(stage._json_safe(record), sort_keys=True))
+        typer.echo(json.dumps(json_safe(record), sort_keys=True))
     else:
         typer.echo(stage.summary_line(record))
         typer.echo(f"picture: {record['picture']}")

@@ -5,43 +5,50 @@ Total time = execution time (simulated) + planning time (wall clock of the plann
 code, :class:`~namo_cli.timing.PlanningClock`). The record keeps every decision with
 the estimates it was made on, the planning-time breakdown and the trajectory.
 
-The loop lives in :class:`EpisodeRunner`, whose state (world snapshot + the robot's
-belief, clock and record) can be saved and restored: the ``oracle`` strategy runs both
-options of a decision to completion in copies and keeps the faster.
+The loop lives in :class:`EpisodeRunner`, written once against the
+:class:`~namo_cli.platforms.base.Platform` contract: the tier (simple or realistic) is
+the platform injected into it, chosen by name from :mod:`namo_cli.platforms.tiers`.
+Its state (platform snapshot + the robot's belief, clock and record) can be saved and
+restored: the ``oracle`` strategy runs both options of a decision to completion in
+copies and keeps the faster.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import time
-import zlib
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
-from namo_cli.errors import NamoInputError, SceneError
+from namo_cli.decision import Decision, Detection
 from namo_cli.geometry.astar import GridPath
-from namo_cli.geometry.inflate import inflate
 from namo_cli.geometry.social import social_cost_map
-from namo_cli.geometry.visibility import visibility_from_ranges
-from namo_cli.interaction import execute_removal, plan_box_removal
 from namo_cli.params import Params
+from namo_cli.platforms.base import Platform
+from namo_cli.platforms.tiers import tier_spec
+from namo_cli.removal.types import RemovalOutcome
 from namo_cli.scenes.raster import SceneGrid, rasterize_scene
+from namo_cli.scenes.scenarios import draw_start_goal, episode_rng
 from namo_cli.scenes.scene import Scene
-from namo_cli.sim.follower import follow_path
-from namo_cli.sim.lidar import LidarScan, detect_boxes, scan
+from namo_cli.sim.lidar import LidarScan, detect_boxes
 from namo_cli.sim.world import World
 from namo_cli.stock.proposers import StockProposer
-from namo_cli.strategies import Decision, Detection, Strategy, StrategyContext
+from namo_cli.strategies import Strategy, StrategyContext
 from namo_cli.timing import PlanningClock
 
 #: Decisions per episode after which it fails (a strategy that keeps re-deciding).
 MAX_DECISIONS = 12
 #: Seconds between trajectory samples in the record [s].
 TRAJECTORY_PERIOD_S = 0.2
+#: A removed box whose real resting place makes the way this much longer than its stock
+#: pose would have [m] still blocks it: it is decided about again (where the platform's
+#: recovery allows).
+IN_THE_WAY_M = 2.0
 
 
 @dataclass
@@ -50,9 +57,9 @@ class EpisodeRecord:
 
     Times are seconds: ``execution_s`` simulated, ``planning_s`` wall clock,
     ``total_s`` their sum (NaN when the episode failed). ``trajectory_xy_m`` is the
-    robot's path, ``(N, 2)``, sampled every :data:`TRAJECTORY_PERIOD_S` of simulated time.
-    ``realistic`` holds what only the realistic tier measures (collisions, load attempts,
-    slips, localisation error; :mod:`namo_cli.realistic.episode`); empty in the simple tier.
+    robot's true path, ``(N, 2)``, sampled every :data:`TRAJECTORY_PERIOD_S` of simulated
+    time. ``extra`` holds the recovery counts (re-plans, load attempts, slips), the goal
+    error and what only the platform measures (contacts, localisation error).
     """
 
     scene: str
@@ -76,42 +83,16 @@ class EpisodeRecord:
     trajectory_xy_m: list[list[float]] = field(default_factory=list)
     wall_s: float = 0.0
     tier: str = "simple"
-    realistic: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready data."""
         return asdict(self)
 
 
-def episode_rng(scene_name: str, seed: int) -> np.random.Generator:
-    """The generator of an episode's start/goal draw: a stable function of scene and seed."""
-    return np.random.default_rng([seed, zlib.crc32(scene_name.encode())])
-
-
-def draw_start_goal(
-    scene: Scene, grid: SceneGrid, clearance_m: float, rng: np.random.Generator
-) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Uniform start and goal cells in the regions, ``clearance_m`` from walls and boxes.
-
-    Raises:
-        SceneError: A region has no such cell.
-    """
-    blocked = inflate(grid.static | grid.boxes_union, clearance_m, grid.spec.resolution_m)
-    out = []
-    for label, region in (("start", grid.start_region), ("goal", grid.goal_region)):
-        rows, cols = np.nonzero(region & ~blocked)
-        if rows.size == 0:
-            raise SceneError(
-                f"scene '{scene.name}': no {label} pose with {clearance_m} m clearance"
-            )
-        k = int(rng.integers(rows.size))
-        out.append(grid.spec.cell_to_world(int(rows[k]), int(cols[k])))
-    return out[0], out[1]
-
-
 @dataclass
 class _State:
-    """The copyable part of an episode (the world is saved separately)."""
+    """The copyable part of an episode (the platform is saved separately)."""
 
     belief: Belief
     clock: PlanningClock
@@ -123,7 +104,7 @@ class _State:
 
 
 class EpisodeRunner:
-    """Runs one episode, decision by decision.
+    """Runs one episode, decision by decision, on any platform.
 
     ``run()`` plays the whole episode with ``strategy``. For branching (the oracle),
     ``advance()`` runs until the next decision and returns its :class:`Detection` (or
@@ -136,39 +117,36 @@ class EpisodeRunner:
         scene: Scene,
         strategy_name: str,
         seed: int,
-        params: Params,
+        platform: Platform,
         proposer: StockProposer,
-        world: World,
         grid: SceneGrid,
         social_cost: np.ndarray,
         start: tuple[float, float],
         goal: tuple[float, float],
-        *,
-        margin_m: float = Belief.margin_m,
+        tier: str = "simple",
     ) -> None:
-        """Set up the episode and plan the first path (``margin_m``: the belief's
-        planning clearance beyond the radius [m])."""
+        """Set up the episode on ``platform`` and plan the first path."""
         self.scene = scene
-        self.params = params
-        self.world = world
+        self.platform = platform
+        self.params = platform.params
         self.grid = grid
         self.spec = grid.spec
         self.goal = goal
         self.wall0 = time.perf_counter()
-        radius = params.robot.radius_m
-        record = EpisodeRecord(scene=scene.name, strategy=strategy_name, seed=seed)
+        radius = self.params.robot.radius_m
+        record = EpisodeRecord(scene=scene.name, strategy=strategy_name, seed=seed, tier=tier)
         record.start_xy_m, record.goal_xy_m = start, goal
         record.boxes_initial = {b.name: [b.x_m, b.y_m, b.yaw_rad] for b in scene.boxes}
-        self.s = _State(
-            Belief(self.spec, grid.static, radius, margin_m), PlanningClock(), record, None, [], 0.0
-        )
+        record.extra.update({"replans": [], "slips": 0, "load_attempts": 0, "load_failures": 0})
+        belief = Belief(self.spec, grid.static, radius, platform.planning_margin_m)
+        self.s = _State(belief, PlanningClock(), record, None, [], 0.0)
         self.proposer = proposer
         self.social_cost = social_cost
         self._last_scan: LidarScan | None = None
         self._blocking: str | None = None
-        self._sample(world)
+        self._sample(self.world)
         with self.s.clock.measure("global_path"):
-            self.s.path = self.s.belief.plan(self._localised(start), goal)
+            self.s.path = self.s.belief.plan(platform.localise(start), goal)
         if self.s.path is None:
             self._finish(False, "no_path_to_goal")
         else:
@@ -178,14 +156,27 @@ class EpisodeRunner:
     # ------------------------------------------------------------------ state
 
     @property
+    def world(self) -> World:
+        return self.platform.world
+
+    @property
     def record(self) -> EpisodeRecord:
         return self.s.record
 
     @property
     def context(self) -> StrategyContext:
-        p = self.params
+        """The strategies' view: the robot's map with the platform's decision margin.
+
+        A stock pose is proposed (and a detour planned) with that much more clearance than
+        the robot re-plans with afterwards: a box put down a few cm off, or estimated a
+        few cm off, still leaves the path it was moved for open.
+        """
+        p, belief = self.params, self.s.belief
+        extra = self.platform.decision_margin_m
+        if extra:
+            belief = dataclasses.replace(belief, margin_m=belief.margin_m + extra)
         return StrategyContext(
-            self.s.belief,
+            belief,
             self.s.clock,
             self.proposer,
             self.social_cost,
@@ -193,23 +184,19 @@ class EpisodeRunner:
             p.robot.radius_m,
         )
 
-    def snapshot(self) -> tuple[int, _State]:
-        """Save world and episode state; pair with :meth:`restore`."""
-        return self.world.save_state(), copy.deepcopy(self.s)
+    def snapshot(self) -> tuple[Any, _State]:
+        """Save platform and episode state; pair with :meth:`restore`."""
+        return self.platform.snapshot(), copy.deepcopy(self.s)
 
-    def restore(self, snap: tuple[int, _State]) -> None:
+    def restore(self, snap: tuple[Any, _State]) -> None:
         """Return to a snapshot (it can be restored again)."""
-        world_state, state = snap
-        self.world.restore_state(world_state)
+        platform_state, state = snap
+        self.platform.restore(platform_state)
         self.s = copy.deepcopy(state)
 
-    def _localised(self, xy: tuple[float, float]) -> tuple[float, float]:
-        """Where the robot believes a true position is: exact here, noisy in the realistic tier."""
-        return xy
-
-    def _pose(self) -> tuple[float, float, float]:
-        """The robot's pose as it knows it: the true one here, estimated in the realistic tier."""
-        return self.world.robot.pose()  # type: ignore[union-attr]
+    def discard(self, snap: tuple[Any, _State]) -> None:
+        """Free a snapshot's saved world."""
+        self.platform.discard(snap[0])
 
     def _sample(self, world: World) -> None:
         if world.time_s + 1e-9 >= self.s.next_sample_t:
@@ -230,26 +217,50 @@ class EpisodeRunner:
     def advance(self) -> Detection | None:
         """Follow the current path until a box blocks it; return that detection.
 
-        Returns ``None`` when the episode has ended (goal reached or failed).
+        A robot stuck on the way re-plans from where it is, as often as the platform's
+        recovery allows. Returns ``None`` when the episode has ended (goal reached or
+        failed).
         """
-        if self.s.done:
-            return None
-        world, robot, spec, belief = self.world, self.world.robot, self.spec, self.s.belief
-        assert robot is not None and self.s.path is not None
+        while True:
+            if self.s.done:
+                return None
+            reason = self._follow()
+            if reason == "reached":
+                self._finish(True, "")
+                return None
+            if reason == "monitor":
+                if len(self.record.decisions) >= MAX_DECISIONS:
+                    self._finish(False, "too_many_decisions")
+                    return None
+                return self._detection()
+            replans = self.record.extra["replans"]
+            if reason != "stuck" or len(replans) >= self.platform.recovery.max_replans:
+                self._finish(False, reason)
+                return None
+            x, y, _ = self.platform.pose()
+            replans.append({"t_s": round(self.world.time_s, 3), "robot_xy_m": [x, y]})
+            with self.s.clock.measure("global_path"):
+                self.s.path = self.s.belief.plan((x, y), self.goal)
+            if self.s.path is None:
+                self._finish(False, "stuck_and_no_path")
+                return None
+
+    def _follow(self) -> str:
+        platform, spec, belief = self.platform, self.spec, self.s.belief
+        assert self.s.path is not None
         path_xy = spec.cells_to_world(self.s.path.cells)
         path_xy[-1] = self.goal
         cells = self.s.path.cells
-        params = self.params
+        sensing = self.params.sensing
 
         def monitor(w: World) -> bool:
             self._sample(w)
-            pose = w.robot.pose()  # type: ignore[union-attr]
-            sc = scan(w, pose, params.sensing)
-            for name in detect_boxes(sc, w, params.sensing):
+            pose, sc = platform.observe()
+            for name in detect_boxes(sc, w, sensing):
                 if name not in belief.boxes and name != _held_name(w):
                     bx = self.scene.box(name)
                     belief.boxes[name] = KnownBox(
-                        name, w.box_pose(name), (bx.size_x_m, bx.size_y_m)
+                        name, platform.box_estimate(name), (bx.size_x_m, bx.size_y_m)
                     )
             # Is a box not yet decided about on the part of the path still ahead?
             here = np.array(spec.world_to_cell(pose[0], pose[1]))
@@ -260,43 +271,18 @@ class EpisodeRunner:
                     return True
             return False
 
-        result = follow_path(
-            world,
-            robot,
-            path_xy,
-            params.robot,
-            params.sim,
-            monitor=monitor,
-            budget_s=params.sim.episode_budget_s - world.time_s,
+        return platform.follow(
+            path_xy, monitor, self.params.sim.episode_budget_s - self.world.time_s
         )
-        if result.reached:
-            self._finish(True, "")
-            return None
-        if result.reason != "monitor":
-            self._finish(False, result.reason)
-            return None
-        if len(self.record.decisions) >= MAX_DECISIONS:
-            self._finish(False, "too_many_decisions")
-            return None
-        return self._detection()
 
     def _detection(self) -> Detection:
         name, sc = self._blocking, self._last_scan
         assert name is not None and sc is not None
         belief = self.s.belief
-        x, y, _ = self._pose()
+        x, y, _ = self.platform.pose()
         with self.s.clock.measure("global_path"):
             through = belief.plan((x, y), self.goal)
-            visible = visibility_from_ranges(
-                sc.ranges_m,
-                sc.angles_rad,
-                x,
-                y,
-                self.spec,
-                occupied=belief.obstacles(belief.all_except(name)),
-            )
-            # The detected box's own footprint counts as clear: it is what is moved.
-            visible |= belief.box_mask(name) & ~self.grid.static
+            visible = self.platform.visible_area(belief, name, sc)
         path = through if through is not None else self.s.path
         assert path is not None
         return Detection(belief.boxes[name], (x, y), self.goal, path, visible)
@@ -331,30 +317,89 @@ class EpisodeRunner:
         self._remove(detection, decision, entry)
 
     def _remove(self, detection: Detection, decision: Decision, entry: dict[str, Any]) -> None:
-        """Plan and execute a decided removal; fall back to a detour when it cannot be planned."""
-        s, world, params = self.s, self.world, self.params
+        """Plan and execute a decided removal; recover from what went wrong as the
+        platform's recovery allows."""
+        s, world, params, platform = self.s, self.world, self.params, self.platform
         name = detection.box.name
-        x, y = detection.robot_xy_m
-        yaw = self._pose()[2]
         assert decision.stock is not None
         box = s.belief.boxes[name]
         stock_xy = (decision.stock.x_m, decision.stock.y_m)
-        planned = plan_box_removal(s.belief, box, (x, y), yaw, stock_xy, params, s.clock)
+        planned = platform.plan_removal(s.belief, box, stock_xy, s.clock, self.goal)
         if isinstance(planned, str):
             # Reported, never hidden: the removal cannot be planned; detour instead.
             entry["removal_failure"] = planned
-            s.belief.avoid.add(name)
-            with s.clock.measure("detour"):
-                s.path = s.belief.plan((x, y), self.goal)
-            if s.path is None:
-                self._finish(False, f"removal_{planned}_and_no_detour")
-            else:
-                entry["fallback"] = "bypass"
+            self._fall_back(name, detection.robot_xy_m, planned, entry)
             return
-        outcome = execute_removal(
-            world, box, planned, params, params.sim.episode_budget_s - world.time_s, self._sample
+        outcome = platform.execute_removal(
+            s.belief,
+            box,
+            stock_xy,
+            planned,
+            s.clock,
+            params.sim.episode_budget_s - world.time_s,
+            self._sample,
+            self.goal,
         )
-        s.record.removals.append(
+        self._record_removal(name, stock_xy, planned.pull.length_m, outcome)
+        size = box.size_m
+        rx, ry, _ = platform.pose()
+        recovery = platform.recovery
+        if outcome.success:
+            seen = KnownBox(name, platform.look_at_box(name, outcome), size)
+            s.belief.boxes[name] = seen
+            s.belief.avoid.add(name)
+            with s.clock.measure("global_path"):
+                s.path = s.belief.plan((rx, ry), self.goal)
+                expected = None
+                if recovery.redecide_misplaced:
+                    expected = s.belief.with_box(
+                        KnownBox(name, (*stock_xy, seen.pose[2]), size)
+                    ).plan((rx, ry), self.goal)
+            misplaced = recovery.redecide_misplaced and (
+                s.path is None
+                or (expected is not None and s.path.length_m > expected.length_m + IN_THE_WAY_M)
+            )
+            if misplaced:
+                # Put down where it still blocks the way it was moved for (a few cm off
+                # its stock pose): undecided again, to be detected and decided anew.
+                s.belief.avoid.discard(name)
+                entry["outcome"] = "put down in the way: re-detected, to be decided again"
+                with s.clock.measure("global_path"):
+                    s.path = s.belief.plan((rx, ry), self.goal)
+            if s.path is None:
+                self._finish(False, "no_path_after_removal")
+            return
+        if not recovery.recover_failed_removal:
+            s.belief.boxes[name] = KnownBox(name, outcome.box_final, size)
+            s.belief.avoid.add(name)
+            self._finish(False, f"removal_{outcome.reason}")
+            return
+        if outcome.reason == "budget" or world.time_s >= params.sim.episode_budget_s:
+            self._finish(False, "budget")
+            return
+        if outcome.loaded:
+            # The box moved (it slipped, or was let go after a stuck pull): re-detect it
+            # where it lies; it is undecided again, and its strategy decides anew when it
+            # blocks the path.
+            s.belief.boxes[name] = KnownBox(name, platform.look_at_box(name, outcome), size)
+            s.belief.avoid.discard(name)
+            entry["outcome"] = f"{outcome.reason}: re-detected, to be decided again"
+            with s.clock.measure("global_path"):
+                s.path = s.belief.plan((rx, ry), self.goal)
+            if s.path is None:
+                self._finish(False, f"removal_{outcome.reason}_and_no_path")
+            return
+        entry["removal_failure"] = outcome.reason
+        self._fall_back(name, (rx, ry), outcome.reason, entry)
+
+    def _record_removal(
+        self, name: str, stock_xy: tuple[float, float], pull_m: float, outcome: RemovalOutcome
+    ) -> None:
+        extra = self.record.extra
+        extra["load_attempts"] += len(outcome.attempts)
+        extra["load_failures"] += sum(1 for a in outcome.attempts if a.get("result") != "ok")
+        extra["slips"] += int(outcome.slipped)
+        self.record.removals.append(
             {
                 "box": name,
                 "success": outcome.success,
@@ -364,19 +409,24 @@ class EpisodeRunner:
                 "task_plan": list(outcome.task_plan),
                 "stock_xy_m": list(stock_xy),
                 "box_final": list(outcome.box_final),
-                "pull_length_m": planned.pull.length_m,
+                "pull_length_m": pull_m,
+                "attempts": outcome.attempts,
+                "slipped": outcome.slipped,
             }
         )
-        s.belief.boxes[name] = KnownBox(name, outcome.box_final, box.size_m)
+
+    def _fall_back(
+        self, name: str, xy: tuple[float, float], reason: str, entry: dict[str, Any]
+    ) -> None:
+        """The removal failed before the box moved: detour round it, or fail with the reason."""
+        s = self.s
         s.belief.avoid.add(name)
-        if not outcome.success:
-            self._finish(False, f"removal_{outcome.reason}")
-            return
-        rx, ry, _ = world.robot.pose()  # type: ignore[union-attr]
-        with s.clock.measure("global_path"):
-            s.path = s.belief.plan((rx, ry), self.goal)
+        with s.clock.measure("detour"):
+            s.path = s.belief.plan(xy, self.goal)
         if s.path is None:
-            self._finish(False, "no_path_after_removal")
+            self._finish(False, f"removal_{reason}_and_no_detour")
+        else:
+            entry["fallback"] = "bypass"
 
     def _finish(self, success: bool, reason: str) -> None:
         s, world = self.s, self.world
@@ -395,6 +445,10 @@ class EpisodeRunner:
         record.trajectory_xy_m = s.trajectory
         record.boxes_final = {n: list(world.box_pose(n)) for n in world.box_ids}
         record.wall_s = time.perf_counter() - self.wall0
+        x, y, _ = world.robot.pose()  # type: ignore[union-attr]
+        record.extra.update(self.platform.metrics())
+        record.extra["goal_error_m"] = math.hypot(x - self.goal[0], y - self.goal[1])
+        record.extra["n_replans"] = len(record.extra["replans"])
         s.done = True
 
 
@@ -420,36 +474,29 @@ def run_episode(
         scene: The scene (validated).
         strategy: What to do at each detection (a strategy with a ``play(runner)``
             method, such as the oracle, drives the runner itself).
-        seed: Seed of the start/goal draw.
-        params: Parameters (robot, sensing, sim, stock).
+        seed: Seed of the start/goal draw (and of the platform's noise).
+        params: Parameters (robot, sensing, sim, stock); the tier's platform replaces
+            what its base differs in.
         proposer: The stock-region proposer the strategy uses.
         social_cost: The scene's social cost map ``(H, W)``; computed when None (it is
             prior knowledge of the static map, so it is not charged as planning time).
         gui: Watch in a pybullet GUI where a display exists.
-        tier: ``simple`` (the pybullet tier: holonomic base, exact sensing) or
-            ``realistic`` (:mod:`namo_cli.realistic`: differential drive, noise, slips,
-            recovery).
+        tier: A registered tier (:data:`namo_cli.platforms.tiers.TIERS`).
 
     Raises:
         NamoInputError: Unknown tier.
     """
-    if tier == "realistic":
-        from namo_cli.realistic.episode import run_realistic_episode
-
-        return run_realistic_episode(
-            scene, strategy, seed, params, proposer, social_cost=social_cost, gui=gui
-        )
-    if tier != "simple":
-        raise NamoInputError(f"unknown tier '{tier}' (known: simple, realistic)")
+    spec = tier_spec(tier)
+    params = spec.effective_params(params)
     res = params.grid.resolution_m
     grid = rasterize_scene(scene, res)
     if social_cost is None:
         social_cost = social_cost_map(grid.static, res, params.social)
-    clearance = params.robot.radius_m + Belief.margin_m
+    clearance = spec.start_clearance(params)
     start, goal = draw_start_goal(scene, grid, clearance, episode_rng(scene.name, seed))
-    with World.from_scene(scene, params.robot, params.sim, gui, start_pose=(*start, 0.0)) as world:
+    with spec.build(scene, params, start, seed, gui) as platform:
         runner = EpisodeRunner(
-            scene, strategy.name, seed, params, proposer, world, grid, social_cost, start, goal
+            scene, strategy.name, seed, platform, proposer, grid, social_cost, start, goal, tier
         )
         play = getattr(strategy, "play", None)
         return play(runner) if play is not None else runner.run(strategy)
@@ -473,6 +520,8 @@ def warm_up(params: Params) -> None:
     path = shortest_path(free, (2, 2), (40, 40), spec.resolution_m)
     assert path is not None
     dilated_path(spec, path.cells, params.robot.radius_m)
+    from namo_cli.geometry.visibility import visibility_from_ranges
+
     visibility_from_ranges(np.full(8, 0.5), np.linspace(0, 6, 8), 0.6, 0.6, spec)
     plan_pull(
         ~free, spec, (0.3, 0.6), 0.0, (0.6, 0.6, 0.0), (0.2, 0.2), (0.6, 0.9), 0.1, window_m=1.0

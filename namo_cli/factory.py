@@ -10,9 +10,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from namo_cli.artifacts import ArtifactPaths
 from namo_cli.errors import NamoInputError
 from namo_cli.oracle import OracleStrategy
 from namo_cli.params import Params
+from namo_cli.platforms.tiers import tier_spec
 from namo_cli.stock.proposers import StockProposer
 from namo_cli.strategies import (
     BypassStrategy,
@@ -44,7 +46,8 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
     if name == "oracle":
         return OracleStrategy()  # type: ignore[return-value]
     if name == "ours":
-        from namo_cli.cost.estimator import load_estimator
+        from namo_cli.cost.estimator import load_cost_estimator
 
-        return OursStrategy(load_estimator(params, root, tier))
+        suffix = tier_spec(tier).file_suffix
+        return OursStrategy(load_cost_estimator(ArtifactPaths(root).cost_net(suffix)))
     raise NamoInputError(f"unknown strategy '{name}' (known: {', '.join(strategy_names())})")

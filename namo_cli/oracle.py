@@ -13,7 +13,8 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from namo_cli.strategies import Decision, Detection, plan_detour, propose_stock
+from namo_cli.decision import Decision, Detection, bypass_time_s
+from namo_cli.strategies import plan_detour, propose_stock
 
 if TYPE_CHECKING:
     from namo_cli.episode import EpisodeRecord, EpisodeRunner
@@ -42,7 +43,7 @@ class OracleStrategy:
         detour = plan_detour(detection, ctx)
         if detour is not None:
             options.append(
-                Decision("bypass", "oracle", detour.length_m / ctx.speed_mps, detour=detour)
+                Decision("bypass", "oracle", bypass_time_s(detour, ctx.speed_mps), detour=detour)
             )
         stock = propose_stock(detection, ctx)
         if stock is not None:
@@ -61,7 +62,7 @@ class OracleStrategy:
             totals[option.action] = _total(record)
             if best is None or _total(record) < _total(best):
                 best = record
-        runner.world.discard_state(snap[0])
+        runner.discard(snap)
         assert best is not None
         entry = best.decisions[index]
         entry["reason"] = "oracle: faster in simulation"

@@ -12,14 +12,17 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from namo_cli.artifacts import STAGE_DIRS, ArtifactPaths, file_sha256
+from namo_cli import __version__
+from namo_cli.artifacts import STAGE_DIRS, ArtifactPaths, file_sha256, write_json
 from namo_cli.params import Params, with_overrides
+from namo_cli.platforms.tiers import tier_spec
 
 
 @dataclass(frozen=True)
@@ -143,7 +146,7 @@ STAGES: dict[str, Stage] = {s.id: s for s in PIPELINE}
 def stage_id(command: str, tier: str = "simple") -> str:
     """The pipeline id of a command run at a tier (``benchmark`` + realistic ->
     ``benchmark-realistic``)."""
-    return command if tier == "simple" else f"{command}-{tier}"
+    return tier_spec(tier).stage_id(command)
 
 
 def stage_params(params: Params, stage: str) -> dict[str, Any]:
@@ -214,3 +217,44 @@ def dependents(stage_ids: set[str]) -> set[str]:
                 out.add(stage.id)
                 changed = True
     return out
+
+
+def write_meta(
+    paths: ArtifactPaths,
+    stage: str,
+    params: Any,
+    inputs: list[Path],
+    outputs: list[Path],
+    summary: dict[str, Any],
+) -> Path:
+    """Record what a stage ran with: its parameters, input hashes, code version, time.
+
+    ``namo repro`` skips a stage whose record still matches (see :mod:`namo_cli.pipeline`).
+
+    Args:
+        paths: Artifact paths.
+        stage: Pipeline stage id (the command, ``-realistic`` for that tier).
+        params: The :class:`~namo_cli.params.Params` it ran with (the sections the stage
+            reads are recorded), or plain data for a stage outside the pipeline.
+        inputs: Input artifact files; each is hashed.
+        outputs: Output files the stage wrote.
+        summary: The stage's summary (counts, timings).
+
+    Returns:
+        The path of the written ``meta.json``.
+    """
+    if isinstance(params, Params):
+        params = stage_params(params, stage) if stage in STAGES else params.to_dict()
+    meta = {
+        "stage": stage,
+        "namo_version": __version__,
+        "code_version": code_version(),
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "params": params,
+        "inputs": {str(p.relative_to(paths.root)): file_sha256(p) for p in inputs},
+        "outputs": sorted(str(p.relative_to(paths.root)) for p in outputs),
+        "summary": summary,
+    }
+    target = paths.meta(stage)
+    write_json(target, meta)
+    return target

@@ -123,3 +123,41 @@ def table_markdown(summary: pd.DataFrame, tier: str, title: str, paper_table: st
             )
         )
     return "\n".join(lines) + "\n"
+
+
+def failure_notes(frame: pd.DataFrame) -> str:
+    """Markdown under Table III: every failed episode with its reason, and recovery counts."""
+    lines = ["", "## Failures", ""]
+    failed = frame[~frame["success"].astype(bool)]
+    if failed.empty:
+        lines.append("None: every episode reached its goal.")
+    else:
+        lines.append("| env | strategy | seed | reason | decisions | sim time (s) |")
+        lines.append("| --- | --- | ---: | --- | --- | ---: |")
+        for _, r in failed.sort_values(["scene", "strategy", "seed"]).iterrows():
+            lines.append(
+                f"| {r['scene']} | {r['strategy']} | {int(r['seed'])} | {r['failure_reason']} "
+                f"| {r['actions'] or '-'} | {float(r['execution_s']):.1f} |"
+            )
+    lines += [
+        "",
+        "## Recovery (beyond the paper)",
+        "",
+        "Per environment and strategy, summed over its episodes: robot contacts with walls "
+        "or boxes (contact onsets), load attempts and failed loads (missed or failed, then "
+        "retried), boxes that slipped in transit (re-detected and decided again), re-plans "
+        "after getting stuck; and the mean and largest localisation error [m].",
+        "",
+        "| env | strategy | episodes | collisions | loads | failed loads | slips | re-plans "
+        "| loc. error mean / max (m) |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for (scene, strategy), g in frame.groupby(["scene", "strategy"], sort=True):
+        lines.append(
+            f"| {scene} | {strategy} | {len(g)} | {int(g['n_collisions'].sum())} "
+            f"| {int(g['load_attempts'].sum())} | {int(g['load_failures'].sum())} "
+            f"| {int(g['slips'].sum())} | {int(g['n_replans'].sum())} "
+            f"| {g['localisation_error_mean_m'].mean():.3f} / "
+            f"{g['localisation_error_max_m'].max():.3f} |"
+        )
+    return "\n".join(lines) + "\n"

@@ -13,29 +13,38 @@ an existing cluster at ``--address``, or a local Ray instance), same rows, same 
 
 from __future__ import annotations
 
-import hashlib
 import json
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from namo_cli.artifacts import ArtifactPaths, write_json, write_meta, write_parquet, write_text
-from namo_cli.bench import EpisodeTask, EpisodeWorker, episode_tasks, init_worker, run_in_worker
+from namo_cli.artifacts import (
+    ArtifactPaths,
+    params_digest,
+    write_json,
+    write_parquet,
+    write_text,
+)
 from namo_cli.errors import NamoInputError
+from namo_cli.experiments.benchmark import (
+    EpisodeTask,
+    EpisodeWorker,
+    episode_tasks,
+    init_worker,
+    run_in_worker,
+)
+from namo_cli.experiments.pool import run_pool
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.params import Params
-from namo_cli.pipeline import code_version, stage_id
+from namo_cli.pipeline import code_version, write_meta
+from namo_cli.platforms.tiers import tier_spec
 from namo_cli.progress import progress_bar
-from namo_cli.realistic.bench import failure_notes
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.strategies import strategy_names
-from namo_cli.tables import summarise, table_markdown
+from namo_cli.tables import failure_notes, summarise, table_markdown
 
 STAGE = "benchmark"
-TIERS = ("simple", "realistic")
 
 
 def params_hash(params: Params) -> str:
@@ -44,8 +53,7 @@ def params_hash(params: Params) -> str:
     data = params.to_dict()
     data.pop("seed")
     data.pop("maps", None)
-    text = json.dumps(data, sort_keys=True) + code_version()
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return params_digest(data, code_version())
 
 
 def parse_list(
@@ -113,17 +121,16 @@ def run(
     Returns:
         Summary: episodes run and reused, the table path, per-strategy success.
     """
-    if tier not in TIERS:
-        raise NamoInputError(f"unknown tier '{tier}' (known: {', '.join(TIERS)})")
+    spec = tier_spec(tier)
     if executor not in ("local", "ray"):
         raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
     bp = params.benchmark
-    if n is None:
-        n = bp.n if tier == "simple" else bp.n_realistic
+    default_n, default_envs = spec.benchmark_defaults(bp)
+    n = default_n if n is None else n
     if n < 1:
         raise NamoInputError("--n must be at least 1")
     if envs is None:
-        envs = ",".join(bp.envs if tier == "simple" else bp.envs_realistic)
+        envs = ",".join(default_envs)
     workers = workers if workers is not None else (bp.workers or None)
     strategy_list = parse_list(
         strategies or ",".join(bp.strategies), "strategies", "strategy", strategy_names()
@@ -154,9 +161,11 @@ def run(
     with progress_bar(f"benchmark ({tier})", total=len(tasks)) as advance:
         advance(reused)
         if executor == "ray":
-            from namo_cli.ray_executor import run_on_ray
+            from namo_cli.experiments.ray_executor import run_on_ray
 
-            for task, row in run_on_ray(params, root, todo, address):
+            for task, row in run_on_ray(
+                init_worker, (params, str(root)), run_in_worker, todo, address
+            ):
                 keep(task, row)
                 advance(ok=sum(r["success"] for r in rows.values()))
         elif (workers or 0) == 1 or len(todo) <= 1:
@@ -165,18 +174,20 @@ def run(
                 keep(task, worker.run(task))
                 advance()
         else:
-            # Spawned, not forked: a child forked after torch has started its thread pools
-            # (the fail-fast check above loads the cost network) can deadlock in torch.
-            with ProcessPoolExecutor(
-                max_workers=workers,
-                mp_context=multiprocessing.get_context("spawn"),
-                initializer=init_worker,
+
+            def kept(task: EpisodeTask, row: dict[str, Any]) -> None:
+                keep(task, row)
+                advance()
+
+            run_pool(
+                todo,
+                run_in_worker,
+                kept,
+                workers=workers or _cpu_count(),
+                init=init_worker,
                 initargs=(params, str(root)),
-            ) as pool:
-                futures = {pool.submit(run_in_worker, t): t for t in todo}
-                for future in as_completed(futures):
-                    keep(futures[future], future.result())
-                    advance()
+                name=STAGE,
+            )
 
     return write_outputs(params, root, tier, sorted(rows.items()), len(todo), reused)
 
@@ -200,15 +211,10 @@ def write_outputs(
         frame = pd.concat([old[old["tier"] != tier], frame], ignore_index=True)
     write_parquet(episodes_path, frame)
     summary = summarise(frame)
-    name = "table2.md" if tier == "simple" else "table3.md"
-    title = (
-        "Table II: average timings, pybullet tier"
-        if tier == "simple"
-        else "Table III: average total time, realistic tier"
-    )
-    table_path = out_dir / name
-    text = table_markdown(summary, tier, title, "table2" if tier == "simple" else "table3")
-    if tier == "realistic":
+    spec = tier_spec(tier)
+    table_path = out_dir / spec.table_file
+    text = table_markdown(summary, tier, spec.table_title, spec.table_id)
+    if spec.failure_notes:
         # Every failure with its reason, and the recovery counts, under the table.
         text += failure_notes(frame[frame["tier"] == tier])
     write_text(table_path, text)
@@ -226,10 +232,16 @@ def write_outputs(
     }
     write_meta(
         paths,
-        stage_id(STAGE, tier),
+        spec.stage_id(STAGE),
         params,
         inputs=[p for p in artifact_inputs(params, root, tier) if p.exists()],
         outputs=[episodes_path, table_path],
         summary=result,
     )
     return result
+
+
+def _cpu_count() -> int:
+    import os
+
+    return os.cpu_count() or 1

@@ -24,8 +24,9 @@ import numpy as np
 import pandas as pd
 import torch
 
-from namo_cli.artifacts import ArtifactPaths, write_meta, write_parquet, write_text
+from namo_cli.artifacts import ArtifactPaths, write_parquet, write_text
 from namo_cli.params import Params
+from namo_cli.pipeline import write_meta
 from namo_cli.progress import progress_bar
 from namo_cli.stock.evaluation import (
     TABLE1_METHODS,

@@ -13,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from namo_cli.artifacts import ArtifactPaths, write_meta, write_parquet
+from namo_cli.artifacts import ArtifactPaths, write_parquet
 from namo_cli.errors import SceneError
 from namo_cli.figures import save_map_preview
 from namo_cli.geometry.astar import shortest_path
 from namo_cli.geometry.inflate import inflate
 from namo_cli.maps import map_record, maps_frame
 from namo_cli.params import Params
+from namo_cli.pipeline import write_meta
 from namo_cli.progress import progress_bar
 from namo_cli.scenes.procedural import generate_scene
 from namo_cli.scenes.raster import SceneGrid, nearest_free_cell, validate_scene

@@ -18,10 +18,11 @@ from typing import Any
 
 import pandas as pd
 
-from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_meta, write_text
-from namo_cli.bench import record_from_row
+from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_text
+from namo_cli.experiments.benchmark import record_from_row
 from namo_cli.figures import save_strategy_panels, save_total_time_bars
 from namo_cli.params import Params
+from namo_cli.pipeline import write_meta
 from namo_cli.scenes.raster import rasterize_scene
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.tables import STRATEGY_LABELS, paper_tables

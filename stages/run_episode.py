@@ -6,16 +6,15 @@ the episode record as JSON beside it.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
-from namo_cli.artifacts import ArtifactPaths, write_json
+from namo_cli.artifacts import ArtifactPaths, json_safe, write_json
 from namo_cli.episode import run_episode, warm_up
-from namo_cli.errors import NamoInputError
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.figures import save_episode_picture
 from namo_cli.params import Params
+from namo_cli.platforms.tiers import tier_spec
 from namo_cli.scenes.raster import validate_scene
 from namo_cli.scenes.registry import resolve_scene
 
@@ -39,45 +38,28 @@ def run(
     paths = ArtifactPaths(root)
     the_scene = resolve_scene(scene)
     grid = validate_scene(the_scene, params.robot.radius_m, params.grid.resolution_m)
-    if tier not in ("simple", "realistic"):
-        raise NamoInputError(f"unknown tier '{tier}' (known: simple, realistic)")
+    spec = tier_spec(tier)
     the_strategy = make_strategy(strategy, params, root, tier)
     proposer = make_proposer(params, root)
     warm_up(params)
     record = run_episode(
         the_scene, the_strategy, seed, params, proposer, gui=gui, tier=tier
     ).to_dict()
-    label = strategy if tier == "simple" else f"{strategy}-{tier}"
+    label = strategy + spec.file_suffix.replace("_", "-")
     picture = paths.run_picture(the_scene.name, label, seed)
     save_episode_picture(picture, the_scene, grid, record)
-    write_json(paths.run_record(the_scene.name, label, seed), _json_safe(record))
+    write_json(paths.run_record(the_scene.name, label, seed), json_safe(record))
     record["picture"] = str(picture)
     return record
 
 
-def _json_safe(obj: Any) -> Any:
-    """NaN and infinity as null/strings, so the JSON is standard."""
-    if isinstance(obj, float):
-        if math.isnan(obj):
-            return None
-        if math.isinf(obj):
-            return "inf" if obj > 0 else "-inf"
-        return obj
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj
-
-
 def summary_line(record: dict[str, Any]) -> str:
     """One human-readable line about an episode."""
-    tier = record.get("tier", "simple")
     head = f"{record['scene']} / {record['strategy']} / seed {record['seed']}"
-    head += ": " if tier == "simple" else f" / {tier}: "
-    real = record.get("realistic") or {}
+    head += f" / {record.get('tier', 'simple')}: "
+    real = record.get("extra") or {}
     extra = ""
-    if real:
+    if "n_collisions" in real:
         extra = (
             f"; collisions {real.get('n_collisions', 0)}, loads {real.get('load_attempts', 0)}"
             f" ({real.get('load_failures', 0)} failed), slips {real.get('slips', 0)}"

@@ -22,9 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_json, write_meta
-from namo_cli.cost.dataset import dataset_path, masks_of
-from namo_cli.cost.estimator import checkpoint_path
+from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_json
+from namo_cli.cost.dataset import masks_of
 from namo_cli.cost.training import (
     checkpoint,
     cross_validate,
@@ -36,7 +35,8 @@ from namo_cli.cost.training import (
 )
 from namo_cli.errors import NamoInputError
 from namo_cli.params import Params
-from namo_cli.pipeline import stage_id
+from namo_cli.pipeline import stage_id, write_meta
+from namo_cli.platforms.tiers import tier_spec
 from namo_cli.progress import progress_bar
 
 STAGE = "train-cost"
@@ -46,12 +46,11 @@ MIN_SAMPLES = 5
 
 def output_paths(root: Path, tier: str) -> dict[str, Path]:
     """Checkpoint, metrics and scatter-plot paths of a tier."""
-    d = ArtifactPaths(root).stage_dir(STAGE)
-    suffix = "" if tier == "simple" else f"_{tier}"
+    paths, suffix = ArtifactPaths(root), tier_spec(tier).file_suffix
     return {
-        "checkpoint": checkpoint_path(root, tier),
-        "metrics": d / f"metrics{suffix}.json",
-        "scatter": d / f"cost_scatter{suffix}.png",
+        "checkpoint": paths.cost_net(suffix),
+        "metrics": paths.cost_metrics(suffix),
+        "scatter": paths.cost_scatter(suffix),
     }
 
 
@@ -101,7 +100,7 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
     if epochs is not None:
         cfg = dataclasses.replace(cfg, epochs=epochs)
     tier = params.collect_costs.tier
-    data_path = dataset_path(root, tier)
+    data_path = ArtifactPaths(root).cost_dataset(tier_spec(tier).file_suffix)
     frame = read_parquet(data_path, "collect-costs")
     mine = frame[frame["tier"] == tier]
     ok = mine[mine["success"]].reset_index(drop=True)

@@ -18,18 +18,17 @@ beat one two-thread process (oneDNN's threads contend with anything else running
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import queue as queue_module
 import time
-import traceback
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from namo_cli.artifacts import ArtifactPaths, write_meta, write_parquet
+from namo_cli.artifacts import ArtifactPaths, write_parquet
+from namo_cli.experiments.pool import report_progress, run_pool
 from namo_cli.params import Params
+from namo_cli.pipeline import write_meta
 from namo_cli.progress import progress_bar
 from namo_cli.stock.figures import save_training_curves
 from namo_cli.stock.rl import policy_path
@@ -134,51 +133,31 @@ def _train_one(
     }
 
 
-def _child(queue: Any, counter: Any, job: tuple) -> None:
-    """A training process: report progress through ``counter``, the result through ``queue``."""
-
-    def advance(n: int = 1, **_: Any) -> None:
-        counter.value += n
-
-    try:
-        queue.put(("ok", _train_one(*job, advance)))
-    except BaseException:  # the parent re-raises it with the child's traceback
-        queue.put(("error", traceback.format_exc()))
+def _train_job(job: tuple) -> dict[str, Any]:
+    """A pool task: train one policy, reporting PPO steps as progress."""
+    return _train_one(*job, lambda n=1, **_: report_progress(n))
 
 
 def _run_parallel(jobs: list[tuple], total: int, n_proc: int) -> list[dict[str, Any]]:
-    """Run the training jobs ``n_proc`` at a time in forked processes."""
-    ctx = mp.get_context("fork")
+    """Run the training jobs ``n_proc`` at a time in the project's process pool."""
     results: list[dict[str, Any]] = []
-    pending = list(jobs)
-    running: list[tuple[Any, Any, Any]] = []
-    seen, shown = 0, 0
+    shown = 0
     with progress_bar("train-stock", total) as advance:
-        while pending or running:
-            while pending and len(running) < n_proc:
-                queue, counter = ctx.Queue(), ctx.Value("q", 0, lock=False)
-                proc = ctx.Process(target=_child, args=(queue, counter, pending.pop(0)))
-                proc.start()
-                running.append((proc, queue, counter))
-            time.sleep(1.0)
-            now = sum(c.value for _, _, c in running) + seen
-            for proc, queue, counter in list(running):
-                if queue.empty() and proc.is_alive():
-                    continue
-                try:  # a child that just exited may still be flushing its result
-                    status, payload = queue.get(timeout=10.0)
-                except queue_module.Empty:
-                    status, payload = "error", f"died with exit code {proc.exitcode}"
-                proc.join()
-                running.remove((proc, queue, counter))
-                seen += counter.value
-                if status == "error":
-                    for other, _, _ in running:
-                        other.terminate()
-                    raise RuntimeError(f"a train-stock process failed:\n{payload}")
-                results.append(payload)
+
+        def on_progress(now: int) -> None:
+            nonlocal shown
             advance(max(now - shown, 0))
             shown = max(now, shown)
+
+        run_pool(
+            jobs,
+            _train_job,
+            lambda _job, result: results.append(result),
+            workers=n_proc,
+            on_progress=on_progress,
+            max_restarts=0,
+            name=STAGE,
+        )
     return results
 
 

@@ -31,7 +31,6 @@ from namo_cli.cost.net import CostNet
 from namo_cli.cost.training import CHECKPOINT_FORMAT, symmetrised, torch_threads
 from namo_cli.errors import MissingArtifactError
 from namo_cli.geometry.grid import GridSpec
-from namo_cli.params import Params
 
 
 class CostEstimator(Protocol):
@@ -220,24 +219,3 @@ def load_cost_estimator(
         raise MissingArtifactError(
             str(path), "train-cost", f"unreadable ({type(exc).__name__})"
         ) from exc
-
-
-def checkpoint_path(root: Path, tier: str = "simple") -> Path:
-    """``<root>/costs/cost_net.pt`` (``cost_net_<tier>.pt`` for a tier other than simple)."""
-    suffix = "" if tier == "simple" else f"_{tier}"
-    return root / "costs" / f"cost_net{suffix}.pt"
-
-
-def load_estimator(params: Params, root: Path, tier: str = "simple") -> CnnCostEstimator:
-    """The tier's trained estimator from the artifacts (what the ``ours`` strategy uses).
-
-    Args:
-        params: Parameters (the checkpoint carries its own mask size, resolution and
-            ``tta``; ``params`` is taken for the factory's uniform call shape).
-        root: Artifacts root.
-        tier: ``simple`` (``realistic`` once that tier's data exist).
-
-    Raises:
-        MissingArtifactError: No readable checkpoint (run ``namo train-cost``).
-    """
-    return load_cost_estimator(checkpoint_path(root, tier))

@@ -43,8 +43,8 @@ CV_SALT = 0xCF01
 def torch_threads(n: int) -> Iterator[None]:
     """Run the block with ``n`` torch intra-op threads, then restore the previous count.
 
-    This network is tiny: on a busy 2-core machine two intra-op threads made one training
-    step 200x slower (575 ms vs 2.7 ms) and one prediction 300x slower (80 ms vs 0.3 ms).
+    This network is tiny: on a busy machine extra intra-op threads make it orders of
+    magnitude slower, not faster.
     """
     previous = torch.get_num_threads()
     if previous == n:

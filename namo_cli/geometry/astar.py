@@ -6,9 +6,8 @@ a path never cuts an obstacle's corner. The octile distance is admissible and co
 for these costs, so the returned path is a shortest one.
 
 :func:`shortest_path` is the compiled planner; :func:`shortest_path_reference` is a
-plain-Python Dijkstra kept for the tests. Measured on this project's machines (400x400
-open grid, corner to corner): numba ~10 ms after a one-off ~2 s compile (cached on disk),
-pure Python ~300 ms; see ``tests/benchmarks``.
+plain-Python Dijkstra kept for the tests; ``tests/benchmarks`` times both (the numba
+one compiles once, cached on disk).
 """
 
 from __future__ import annotations

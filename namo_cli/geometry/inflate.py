@@ -2,8 +2,8 @@
 
 The configuration space of a disc robot on a grid: a cell is blocked for the robot's
 centre when an obstacle lies within ``radius_m`` of it. Thresholding scipy's exact
-Euclidean distance transform is faster than a binary dilation with a disc (measured
-here: 41 ms vs 65 ms on 800x800) and gives the same set.
+Euclidean distance transform is faster than a binary dilation with a disc and gives
+the same set.
 """
 
 from __future__ import annotations

@@ -65,8 +65,8 @@ def free_space_skeleton(free: np.ndarray, method: SkeletonMethod = "skeletonize"
 
     Args:
         free: ``(H, W) bool``, True = free.
-        method: ``"skeletonize"`` (Zhang-Suen thinning, ~25 ms on 400x400) or ``"thin"``
-            (the reference's ``skimage.morphology.thin``, ~300 ms on 400x400). Both are
+        method: ``"skeletonize"`` (Zhang-Suen thinning, the faster) or ``"thin"``
+            (the reference's ``skimage.morphology.thin``). Both are
             topology-preserving thinnings and give near-identical cost maps.
 
     Returns:

@@ -12,11 +12,8 @@ are compiled away), and solved by a classical planner:
 - ``"tarski-bfs"``: a breadth-first search over the same ground operators, written here.
 
 Both return a shortest plan and expand operators in grounding order, so they give the same
-plan; the tests hold them to that. Time per plan (median of 50 calls, this 2-core machine
-shared with other jobs): one box ~8 ms with LAPKT, ~7 ms with the Python search; two boxes
-and a resume pose ~10 ms and ~9 ms. Of that, 6-7 ms is tarski's ANTLR parser reading the
-domain and problem text; the LAPKT call (building the engine, searching, temporary
-directory, output redirection) takes 0.5-1 ms and the Python search 0.02-0.3 ms. The
+plan; the tests hold them to that. Most of a plan's time is tarski's ANTLR parser reading
+the domain and problem text (the benchmarks measure it). The
 domain is parsed on every call because a parsed tarski language can be neither copied
 (``FirstOrderLanguage.__deepcopy__`` returns itself) nor pickled, so it cannot be reused.
 

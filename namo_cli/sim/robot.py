@@ -19,15 +19,12 @@ would let the robot carry or lean on it). Its force is ``sim.grip_max_force_n``:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import pybullet as pb
 
 from namo_cli.params import RobotParams, SimParams
-
-if TYPE_CHECKING:
-    from namo_cli.sim.world import World
 
 ROBOT_COLLISION_GROUP = 1 << 6
 """Collision-filter group bit of the robot's cylinder; the lidar's ray mask leaves it out.
@@ -245,15 +242,18 @@ class HolonomicRobot:
                 self._holding, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=self.client
             )
 
-    def arm_motion(self, world: World) -> float:
+    def arm_motion(self, step: Callable[[int], None]) -> float:
         """Simulate one load or unload arm motion: ``sim.arm_motion_s`` with the base still.
+
+        Args:
+            step: Advances the world by n physics steps (``World.step``).
 
         Returns:
             The simulated time it took [s].
         """
         self.stop()
         n = round(self.sim.arm_motion_s / self.sim.time_step_s)
-        world.step(n)
+        step(n)
         return n * self.sim.time_step_s
 
     # ------------------------------------------------------------------ gripper

@@ -70,8 +70,7 @@ class ImprovedExtractor(BaseFeaturesExtractor):
     The first convolution is a patchify layer (kernel = stride = 4, 32 filters for the
     48 binary inputs of a patch), so nothing below 4 px is pooled away before the
     network has seen it; the second (3 x 3, stride 2) leaves 8 px cells, finer than the
-    12-20 px box. Measured on one core: half the cost of appendix B's encoder per
-    training sample (50 vs 96 ms per 256), 0.23 ms per single observation.
+    12-20 px box, at about half the cost of appendix B's encoder per training sample.
     """
 
     def __init__(self, observation_space: gym.spaces.Box, features_dim: int = 128) -> None:

@@ -36,6 +36,7 @@ from namo_cli.geometry.social import social_cost_map
 from namo_cli.geometry.visibility import grid_lidar_ranges, ray_angles, visibility_map
 from namo_cli.params import Params
 from namo_cli.scenes.raster import rasterize_scene
+from namo_cli.scenes.scenarios import box_index_on_path
 from namo_cli.scenes.scene import Scene
 from namo_cli.stock.situation import StockSituation
 
@@ -111,12 +112,6 @@ def scene_context(
         box_size_m=box_size,
         box_yaw_rad=box_yaw,
     )
-
-
-def _arc_lengths(cells: np.ndarray, resolution_m: float) -> np.ndarray:
-    """``(N,)`` cumulative length [m] along a cell path."""
-    steps = np.hypot(*np.diff(cells, axis=0).T) * resolution_m
-    return np.concatenate([[0.0], np.cumsum(steps)])
 
 
 def _detection_index(
@@ -229,14 +224,17 @@ def sample_situation(
             size = ctx.box_size_m
         yaw = float(rng.uniform(0.0, np.pi / 2)) if ctx.box_yaw_rad is None else ctx.box_yaw_rad
         half_diag = float(np.hypot(*size)) / 2.0
-        arc = _arc_lengths(path.cells, res)
         # The robot meets the box while navigating, at about the detection range (IV-A.1);
         # the box leaves the goal reachable.
-        lo = params.sensing.detection_range_m + half_diag
-        hi = arc[-1] - params.robot.radius_m - half_diag - 0.1
-        if hi <= lo:
+        k_box = box_index_on_path(
+            path.cells,
+            res,
+            params.sensing.detection_range_m + half_diag,
+            params.robot.radius_m + half_diag + 0.1,
+            rng,
+        )
+        if k_box is None:
             continue
-        k_box = int(np.searchsorted(arc, rng.uniform(lo, hi)))
         bx, by = spec.cell_to_world(*path.cells[k_box])
         box = rasterize_rectangle(spec, (bx, by), size, yaw)
         if (box & ctx.static).any() or not box.any():

@@ -10,17 +10,11 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from namo_cli.cost.dataset import (
-    COLUMNS,
-    MASK_COLUMNS,
-    WALL_CLOCK_COLUMNS,
-    check_scenes,
-    dataset_path,
-    masks_of,
-    params_hash,
-)
+from namo_cli.artifacts import ArtifactPaths
+from namo_cli.cost.dataset import COLUMNS, MASK_COLUMNS, WALL_CLOCK_COLUMNS, masks_of
 from namo_cli.cost.masks import removal_masks
 from namo_cli.errors import ParamsError, SceneError
+from namo_cli.experiments.removal_samples import check_scenes, params_hash
 from namo_cli.params import Params, load_params
 from namo_cli.scenes.raster import rasterize_scene
 from stages import collect_costs
@@ -45,7 +39,7 @@ NO_UNIT = {
 def collected(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, pd.DataFrame]:
     root = tmp_path_factory.mktemp("art")
     summary = collect_costs.run(Params(), root, n=3, workers=1)
-    return root, summary, pd.read_parquet(dataset_path(root))
+    return root, summary, pd.read_parquet(ArtifactPaths(root).cost_dataset())
 
 
 def test_columns_types_and_units(collected) -> None:
@@ -64,7 +58,7 @@ def test_columns_types_and_units(collected) -> None:
     training = {"train_1", "train_2", "train_3", "train_4"}
     assert all(s in training or s.startswith("cost_proc_") for s in frame["scene"])
     # No pickle: plain parquet types only (strings, numbers, booleans, binary).
-    schema = pq.read_schema(dataset_path(root))
+    schema = pq.read_schema(ArtifactPaths(root).cost_dataset())
     assert b"pickle" not in (schema.metadata or {}).get(b"pandas", b"")
     for name in MASK_COLUMNS:
         assert str(schema.field(name).type) == "binary"
@@ -127,7 +121,7 @@ def test_same_seed_same_rows_and_a_rerun_continues(collected, tmp_path: Path) ->
     collect_costs.run(Params(), tmp_path, n=2, workers=1)
     summary = collect_costs.run(Params(), tmp_path, n=3, workers=1)
     assert summary["n_new"] == 1 and summary["n_rows"] == 3
-    again = pd.read_parquet(dataset_path(tmp_path))
+    again = pd.read_parquet(ArtifactPaths(tmp_path).cost_dataset())
     drop = list(WALL_CLOCK_COLUMNS)
     pd.testing.assert_frame_equal(again.drop(columns=drop), frame.drop(columns=drop))
     assert collect_costs.run(Params(), tmp_path, n=3, workers=1)["n_new"] == 0

@@ -15,9 +15,11 @@ import psutil
 import pytest
 import torch
 
-from namo_cli.cost.dataset import WALL_CLOCK_COLUMNS, dataset_path
-from namo_cli.cost.estimator import load_cost_estimator, load_estimator
+from namo_cli.artifacts import ArtifactPaths
+from namo_cli.cost.dataset import WALL_CLOCK_COLUMNS
+from namo_cli.cost.estimator import load_cost_estimator
 from namo_cli.errors import MissingArtifactError
+from namo_cli.factory import make_strategy
 from namo_cli.params import Params, load_params
 from namo_cli.scenes.raster import rasterize_scene
 from namo_cli.scenes.registry import resolve_scene
@@ -41,7 +43,7 @@ def collector(root: Path, n: int, workers: int) -> subprocess.Popen:
 
 
 def rows(root: Path) -> pd.DataFrame:
-    path = dataset_path(root)
+    path = ArtifactPaths(root).cost_dataset()
     return pd.read_parquet(path) if path.exists() else pd.DataFrame({"sample_index": []})
 
 
@@ -151,7 +153,8 @@ def test_train_cost_writes_checkpoint_metrics_and_plot(small_dataset: Path) -> N
         (row["box_size_x_m"], row["box_size_y_m"]),
         (row["stock_x_m"], row["stock_y_m"]),
     )
-    from_root = load_estimator(params, small_dataset).predict_s(*situation)
+    ours = make_strategy("ours", params, small_dataset)
+    from_root = ours.estimator.predict_s(*situation)  # type: ignore[attr-defined]
     assert from_root == pytest.approx(est.predict_s(*situation), abs=1e-6)
     assert (small_dataset / "costs" / "meta.train-cost.json").is_file()
 

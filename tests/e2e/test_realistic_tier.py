@@ -47,7 +47,7 @@ def test_realistic_rows_carry_the_recovery_columns(bench_root: Path) -> None:
     removal = ep.loc["removal"]
     assert removal["success"], removal["failure_reason"]
     assert removal["load_attempts"] >= 1 and removal["localisation_error_max_m"] > 0
-    real = json.loads(removal["realistic_json"])
+    real = json.loads(removal["extra_json"])
     assert real["n_collisions"] == removal["n_collisions"]
     assert all("t_s" in c and "kind" in c for c in real["collisions"])
     attempts = [a for r in json.loads(removal["removals_json"]) for a in r["attempts"]]
@@ -70,5 +70,5 @@ def test_run_stage_realistic_writes_its_own_record_and_picture(tmp_path: Path) -
     assert "no detour" in rec["failure_reason"]
     assert (tmp_path / "runs" / "C_bypass-realistic_seed0.png").is_file()
     saved = json.loads((tmp_path / "runs" / "C_bypass-realistic_seed0.json").read_text())
-    assert saved["realistic"]["goal_error_m"] > 1.0
+    assert saved["extra"]["goal_error_m"] > 1.0
     assert "realistic" in run_stage.summary_line(rec)

@@ -8,8 +8,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_meta, write_parquet
+from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_parquet
 from namo_cli.errors import MissingArtifactError
+from namo_cli.pipeline import write_meta
 
 
 def test_atomic_write_keeps_previous_on_error(tmp_path: Path) -> None:

@@ -12,8 +12,8 @@ import pytest
 from namo_cli.belief import Belief, KnownBox, distance_to_box_m
 from namo_cli.episode import EpisodeRecord, run_episode
 from namo_cli.params import Params, RealisticParams
-from namo_cli.realistic.noise import silenced
 from namo_cli.scenes.scene import MovableBox, Rect, Scene
+from namo_cli.sim.noise import silenced
 from namo_cli.stock.proposers import SearchProposer
 from namo_cli.strategies import BypassStrategy, RemovalStrategy
 
@@ -61,8 +61,8 @@ def test_quiet_removal_reaches_the_goal_with_the_box_in_the_alcove() -> None:
     # Put down clear of the path that the robot's disc sweeps past it.
     assert distance_to_box_m(np.asarray(rec.trajectory_xy_m[-40:]), final).min() > 0.2
     assert math.dist(final.pose[:2], (3.5, 1.5)) > 0.2
-    assert rec.realistic["localisation_error_max_m"] == 0.0
-    assert rec.realistic["goal_error_m"] <= Params().sim.goal_tolerance_m + 0.01
+    assert rec.extra["localisation_error_max_m"] == 0.0
+    assert rec.extra["goal_error_m"] <= Params().sim.goal_tolerance_m + 0.01
 
 
 def test_one_failed_load_is_retried() -> None:
@@ -71,7 +71,7 @@ def test_one_failed_load_is_retried() -> None:
     (removal,) = rec.removals
     assert [a["result"] for a in removal["attempts"]] == ["failed", "ok"]
     assert [a["action"] for a in removal["actions"]][:4] == ["nav", "load", "back_off", "nav"]
-    assert rec.realistic["load_attempts"] == 2 and rec.realistic["load_failures"] == 1
+    assert rec.extra["load_attempts"] == 2 and rec.extra["load_failures"] == 1
     quiet = episode(QUIET)
     assert rec.execution_s > quiet.execution_s + 1.0  # the retry costs time
 
@@ -86,7 +86,7 @@ def test_a_forced_slip_is_re_detected_and_decided_again() -> None:
     assert [(d["box"], d["action"]) for d in rec.decisions] == [("box1", "remove")] * 2
     assert "re-detected" in rec.decisions[0]["outcome"]
     assert rec.decisions[1]["t_s"] > rec.decisions[0]["t_s"]
-    assert rec.realistic["slips"] == 1
+    assert rec.extra["slips"] == 1
 
 
 def test_slip_probability_one_still_ends_with_the_box_handled() -> None:
@@ -94,7 +94,7 @@ def test_slip_probability_one_still_ends_with_the_box_handled() -> None:
     # Every pull slips; each time the box is re-detected where it fell and the strategy
     # asked again, until it no longer blocks the corridor.
     assert rec.success, rec.failure_reason
-    assert rec.realistic["slips"] == len(rec.removals) >= 1
+    assert rec.extra["slips"] == len(rec.removals) >= 1
     assert all(r["slipped"] for r in rec.removals)
     assert len(rec.decisions) == len(rec.removals)
     x, y, _ = rec.boxes_final["box1"]
@@ -131,13 +131,13 @@ def test_same_seed_same_noisy_episode_and_noise_changes_it() -> None:
     noisy = RealisticParams()  # every source on, at its default
     a, b = episode(noisy), episode(noisy)
     assert a.trajectory_xy_m == b.trajectory_xy_m and a.execution_s == b.execution_s
-    assert a.realistic["localisation_error_max_m"] > 0.005
+    assert a.extra["localisation_error_max_m"] > 0.005
     assert a.trajectory_xy_m != episode(QUIET).trajectory_xy_m
 
 
 def test_one_removal_from_scratch_for_the_cost_dataset() -> None:
-    from namo_cli.interaction import plan_box_removal
-    from namo_cli.realistic.removal import run_realistic_removal
+    from namo_cli.platforms.tiers import realistic_params, tier_spec
+    from namo_cli.removal.diffdrive_plan import plan_realistic_removal
     from namo_cli.scenes.raster import rasterize_scene
     from namo_cli.timing import PlanningClock
 
@@ -145,24 +145,17 @@ def test_one_removal_from_scratch_for_the_cost_dataset() -> None:
     grid = rasterize_scene(scene, 0.025)
     belief = Belief(grid.spec, grid.static, 0.25)
     belief.boxes["box1"] = KnownBox("box1", (3.5, 1.5, 0.0), (0.4, 0.4))
-    params = dataclasses.replace(Params(), realistic=QUIET)
+    params = realistic_params(dataclasses.replace(Params(), realistic=QUIET))
     clock = PlanningClock()
-    plan, outcome = run_realistic_removal(
+    plan, outcome = tier_spec("realistic").removal_in_fresh_world(
         scene, belief, "box1", (2.0, 1.5, 0.0), (3.5, 2.55), params, clock, seed=0, budget_s=60
     )
     assert outcome is not None and outcome.success, outcome
     assert math.dist(outcome.box_final[:2], (3.5, 2.55)) < 0.1
     assert clock.components["motion_plan"] > 0 and outcome.execution_s > 5
     assert belief.boxes["box1"].pose == (3.5, 1.5, 0.0)  # the caller's belief is untouched
-    # The same planner behind interaction's name, for the realistic tier.
-    again = plan_box_removal(
-        belief,
-        belief.boxes["box1"],
-        (2.0, 1.5),
-        0.0,
-        (3.5, 2.55),
-        params,
-        PlanningClock(),
-        tier="realistic",
+    # Without noise, the estimate is the truth: planning on the caller's belief agrees.
+    again = plan_realistic_removal(
+        belief, belief.boxes["box1"], (2.0, 1.5), (3.5, 2.55), params, PlanningClock()
     )
     assert not isinstance(again, str) and np.allclose(again.grasp, plan.grasp)  # type: ignore[union-attr]

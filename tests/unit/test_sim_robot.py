@@ -106,7 +106,7 @@ def test_teleport_and_ground_clearance() -> None:
 def test_arm_motion_waits_with_the_base_still() -> None:
     with _world() as world:
         robot = _robot(world)
-        t = robot.arm_motion(world)
+        t = robot.arm_motion(world.step)
         assert t == pytest.approx(SIM.arm_motion_s)
         assert world.time_s == pytest.approx(SIM.arm_motion_s)
         assert robot.pose() == pytest.approx(START, abs=1e-6)

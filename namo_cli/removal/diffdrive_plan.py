@@ -1,6 +1,6 @@
-"""Planning a removal for the differential drive, on estimates (the realistic tier).
+"""Planning a removal for the differential drive, on estimates (the realistic platform).
 
-The simple tier's plan (task plan + A* nav + lattice pull, :mod:`namo_cli.interaction`)
+The holonomic plan (task plan + A* nav + lattice pull, :mod:`namo_cli.removal.holonomic`)
 made for a base that cannot sidestep and for a box it only estimates:
 
 * every face of the estimated box is a candidate grasp, at its middle and a quarter of
@@ -25,10 +25,9 @@ import numpy as np
 from scipy.ndimage import distance_transform_edt, label
 
 from namo_cli.belief import Belief, KnownBox
-from namo_cli.interaction import RemovalPlan
 from namo_cli.params import Params
 from namo_cli.planning.motion import PullPlan, grasp_candidates, plan_pull
-from namo_cli.planning.task import TaskPlanningError, plan_removal
+from namo_cli.removal.types import RemovalPlan, task_plan_tail
 from namo_cli.timing import PlanningClock
 
 #: A grasp whose approach is longer than this (and than 3x the straight line) is not local [m].
@@ -106,15 +105,9 @@ def plan_realistic_removal(
             nav_xy[-1] = pre
             chosen = (grasp, nav_xy, pull)
             break
-    with clock.measure("task_plan"):
-        try:
-            task = plan_removal(
-                [box.name],
-                no_grasp=[] if reachable else [box.name],
-                no_stock=[] if chosen is not None else [box.name],
-            )
-        except TaskPlanningError:
-            return "grasp_unreachable" if not reachable else "no_pull_path"
+    task = task_plan_tail(box.name, reachable, chosen is not None, clock)
+    if isinstance(task, str):
+        return task
     assert chosen is not None
     grasp, nav_xy, pull = chosen
     return RemovalPlan(grasp=grasp, nav_xy=nav_xy, pull=pull, task=task)
@@ -191,9 +184,8 @@ def exit_cells(
     grown = (box.size_m[0] + 2.0 * extra_margin_m, box.size_m[1] + 2.0 * extra_margin_m)
     placed = KnownBox(box.name, (stock_xy_m[0], stock_xy_m[1], box.pose[2]), grown)
     margin = belief.margin_m
-    trial = Belief(spec, belief.static, belief.robot_radius_m, margin)
-    trial.boxes = {**belief.boxes, box.name: placed}
-    free = trial.free(set(belief.avoid) | {box.name})
+    trial = belief.with_box(placed)
+    free = trial.free(trial.avoid)
     g = spec.world_to_cell(*goal_xy_m)
     if not spec.contains(*g) or not free[g]:
         return None

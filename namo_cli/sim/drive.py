@@ -10,7 +10,7 @@
   (:func:`~namo_cli.planning.motion.plan_pull` with ``nonholonomic=True``), cut into its
   primitives: turns in place and straight drives forward or in reverse.
 
-Every follower reads the pose through :class:`~namo_cli.realistic.noise.Perception`, so a
+Every follower reads the pose through :class:`~namo_cli.sim.noise.Perception`, so a
 localisation error becomes a tracking error of the true robot, as on a real base. Each
 ends on reaching its target, on its time budget (``budget``) or when no progress is made
 for ``stuck_s`` (``stuck``: e.g. pushing against a wall); the result is the simple
@@ -26,9 +26,9 @@ from collections.abc import Callable
 import numpy as np
 
 from namo_cli.params import RealisticParams, SimParams
-from namo_cli.realistic.diffdrive import DiffDriveRobot
-from namo_cli.realistic.noise import Perception
+from namo_cli.sim.diffdrive import DiffDriveRobot
 from namo_cli.sim.follower import FollowResult, Polyline
+from namo_cli.sim.noise import Perception
 from namo_cli.sim.robot import wrap_angle
 from namo_cli.sim.world import World
 

@@ -1,7 +1,7 @@
 """Executing a realistic removal: dock, load (retried), pull (may slip), unload.
 
-The plan comes from :mod:`namo_cli.realistic.planning`. Execution acts on the robot's
-estimates (:class:`~namo_cli.realistic.noise.Perception`) and goes beyond the paper
+The plan comes from :mod:`namo_cli.removal.diffdrive_plan`. Execution acts on the robot's
+estimates (:class:`~namo_cli.sim.noise.Perception`) and goes beyond the paper
 (its future work):
 
 * docking aims at the grasp carried with the box as seen from the pre-grasp pose (a
@@ -13,33 +13,30 @@ estimates (:class:`~namo_cli.realistic.noise.Perception`) and goes beyond the pa
   or ``replan_<reason>`` when the last look found no plan);
 * once loaded, the pull is planned again from what the robot sees (the box right in
   front of its gripper) and followed primitive by primitive
-  (:func:`~namo_cli.realistic.drive.follow_pull`);
+  (:func:`~namo_cli.sim.drive.follow_pull`);
 * a pull may slip (``realistic.slip_prob``): the box is let go where it is, lands a
   little off, and the removal ends with reason ``slip`` for the episode to re-detect
   and re-decide.
 
-Every attempt is in the outcome. :func:`run_realistic_removal` does world, estimate,
-plan and execution in one call (``collect-costs --tier realistic``).
+Every attempt is in the outcome.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from namo_cli.belief import Belief, KnownBox, distance_to_box_m
 from namo_cli.geometry.grid import rasterize_rectangle
-from namo_cli.interaction import RemovalOutcome, RemovalPlan
 from namo_cli.params import Params
-from namo_cli.realistic.diffdrive import RealisticWorld, realistic_params
-from namo_cli.realistic.drive import drive_path, follow_pull, turn_to
-from namo_cli.realistic.noise import Perception, noise_generators
-from namo_cli.realistic.planning import moved_with, plan_realistic_removal, replan_pull
-from namo_cli.scenes.scene import Scene
+from namo_cli.removal.diffdrive_plan import moved_with, plan_realistic_removal, replan_pull
+from namo_cli.removal.types import RemovalOutcome, RemovalPlan
+from namo_cli.sim.diffdrive import RealisticWorld
+from namo_cli.sim.drive import drive_path, follow_pull, turn_to
+from namo_cli.sim.noise import Perception
 from namo_cli.sim.world import World
 from namo_cli.timing import PlanningClock
 
@@ -47,21 +44,6 @@ from namo_cli.timing import PlanningClock
 DOCK_TOLERANCE_M = 0.01
 #: Camera frames averaged when the robot looks at the box before and after handling it.
 LOOK_FRAMES = 5
-
-
-@dataclass
-class RealisticRemovalOutcome(RemovalOutcome):
-    """A realistic removal: the simple outcome plus every load attempt and the slip.
-
-    Attributes:
-        attempts: One entry per load attempt (time, gripper miss [m], result).
-        slipped: The box slipped off during the pull (``reason == "slip"``).
-        loaded: The box was attached at some point (a failure after it displaced the box).
-    """
-
-    attempts: list[dict[str, Any]] = field(default_factory=list)
-    slipped: bool = False
-    loaded: bool = False
 
 
 def grasp_miss_m(
@@ -114,7 +96,7 @@ def execute_realistic_removal(
     budget_s: float,
     on_step: Callable[[World], None] | None = None,
     goal_xy_m: tuple[float, float] | None = None,
-) -> RealisticRemovalOutcome:
+) -> RemovalOutcome:
     """Execute a realistic removal with its retries; see the module docstring.
 
     Args:
@@ -143,10 +125,10 @@ def execute_realistic_removal(
     def left() -> float:
         return budget_s - (world.time_s - t0)
 
-    def done(success: bool, reason: str, slipped: bool = False) -> RealisticRemovalOutcome:
+    def done(success: bool, reason: str, slipped: bool = False) -> RemovalOutcome:
         if robot.holding is not None:
             robot.release()
-        return RealisticRemovalOutcome(
+        return RemovalOutcome(
             success,
             reason,
             world.box_pose(name),
@@ -232,7 +214,7 @@ def execute_realistic_removal(
         )
         act("nav", start)
         start = world.time_s
-        robot.arm_motion(world)
+        robot.arm_motion(world.step)
         miss = grasp_miss_m(world, name, box.size_m, reach)
         random_failure = perception.load_fails()
         ok = miss <= rp.grasp_tolerance_m and not random_failure
@@ -289,60 +271,7 @@ def execute_realistic_removal(
             return done(False, f"pull_{result.reason}")
         start = world.time_s
         robot.release()
-        robot.arm_motion(world)
+        robot.arm_motion(world.step)
         act("unload", start)
         return done(True, "ok")
     return done(False, last_reason)
-
-
-def run_realistic_removal(
-    scene: Scene,
-    belief: Belief,
-    box_name: str,
-    robot_pose: tuple[float, float, float],
-    stock_xy_m: tuple[float, float],
-    params: Params,
-    clock: PlanningClock,
-    seed: int,
-    budget_s: float,
-    goal_xy_m: tuple[float, float] | None = None,
-) -> tuple[RemovalPlan | str, RealisticRemovalOutcome | None]:
-    """One realistic-tier removal from scratch (for ``collect-costs --tier realistic``).
-
-    Builds the scene's realistic world with the base at ``robot_pose``, draws the noise
-    from ``(params.seed, scene, seed)``, estimates the box through it, plans and executes
-    the removal with its retries. ``belief`` (static map, known boxes) is copied with
-    the realistic base's radius and planning margin; the box's entry is its estimate.
-
-    Returns:
-        The plan (or the reason none exists) and the outcome (None when unplanned). The
-        outcome's ``box_final`` is the true pose; planning time is in ``clock``.
-    """
-    rparams = realistic_params(params)
-    rp = rparams.realistic
-    gens = noise_generators(params.seed, scene.name, seed)
-    mine = Belief(belief.spec, belief.static, rparams.robot.radius_m, rp.planning_margin_m)
-    mine.boxes = dict(belief.boxes)
-    mine.avoid = set(belief.avoid)
-    with RealisticWorld.build(scene, rparams, robot_pose, gens["command"]) as world:
-        perception = Perception(rp, gens)
-        size = mine.boxes[box_name].size_m
-        seen = KnownBox(box_name, perception.box_estimate(world, box_name), size)
-        mine.boxes[box_name] = seen
-        x, y, _ = perception.pose(world)
-        plan = plan_realistic_removal(mine, seen, (x, y), stock_xy_m, rparams, clock, goal_xy_m)
-        if isinstance(plan, str):
-            return plan, None
-        outcome = execute_realistic_removal(
-            world,
-            mine,
-            seen,
-            stock_xy_m,
-            plan,
-            rparams,
-            perception,
-            clock,
-            budget_s,
-            goal_xy_m=goal_xy_m,
-        )
-        return plan, outcome

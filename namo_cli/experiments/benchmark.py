@@ -3,7 +3,9 @@
 Every strategy runs on the same seeded start/goal draws per environment (the draw is a
 function of scene and seed only). An episode's row holds the scalar results as columns
 and the nested parts of the record (decisions, removals, trajectory) as JSON text, so
-the parquet stays portable and pickle-free.
+the parquet stays portable and pickle-free. A tier's platform may measure more
+(:attr:`~namo_cli.platforms.tiers.TierSpec.extra_columns`): those scalars become
+columns too, and the whole extra record goes in as JSON.
 """
 
 from __future__ import annotations
@@ -16,10 +18,13 @@ from typing import Any
 
 import numpy as np
 
+from namo_cli.artifacts import json_safe
 from namo_cli.episode import run_episode, warm_up
+from namo_cli.experiments.pool import worker_state
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.params import Params
+from namo_cli.platforms.tiers import tier_spec
 from namo_cli.scenes.raster import rasterize_scene
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.timing import PLANNING_COMPONENTS
@@ -80,8 +85,15 @@ def flatten_record(record: dict[str, Any], tier: str) -> dict[str, Any]:
     for part in PLANNING_COMPONENTS:
         row[f"planning_{part}_s"] = float(record["planning_breakdown_s"].get(part, 0.0))
     for key in ("decisions", "removals", "trajectory_xy_m", "boxes_initial", "boxes_final"):
-        row[f"{key.removesuffix('_xy_m')}_json"] = json.dumps(_json_safe(record[key]))
+        row[f"{key.removesuffix('_xy_m')}_json"] = json.dumps(json_safe(record[key]))
     row["initial_path_json"] = json.dumps(record["initial_path_xy_m"])
+    extra_columns = tier_spec(tier).extra_columns
+    if extra_columns:
+        extra = record.get("extra") or {}
+        for key in extra_columns:
+            value = extra.get(key, math.nan)
+            row[key] = float(value) if isinstance(value, (int, float)) else math.nan
+        row["extra_json"] = json.dumps(json_safe(extra))
     return row
 
 
@@ -103,18 +115,6 @@ def record_from_row(row: dict[str, Any]) -> dict[str, Any]:
         "boxes_final": json.loads(row["boxes_final_json"]),
         "initial_path_xy_m": json.loads(row["initial_path_json"]),
     }
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return None if math.isnan(obj) else ("inf" if math.isinf(obj) else obj)
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
 
 
 class EpisodeWorker:
@@ -150,24 +150,16 @@ class EpisodeWorker:
             social_cost=self._social[task.env],
             tier=task.tier,
         ).to_dict()
-        row = flatten_record(record, task.tier)
-        if task.tier == "realistic":
-            from namo_cli.realistic.bench import realistic_columns
-
-            row.update(realistic_columns(record))
-        return row
+        return flatten_record(record, task.tier)
 
 
-_WORKER: EpisodeWorker | None = None
-
-
-def init_worker(params: Params, root: str) -> None:
-    """Process-pool initialiser: one :class:`EpisodeWorker` per process."""
-    global _WORKER  # one worker object per pool process is the point of an initialiser
-    _WORKER = EpisodeWorker(params, Path(root))
+def init_worker(params: Params, root: str) -> EpisodeWorker:
+    """Pool initialiser: one :class:`EpisodeWorker` per process."""
+    return EpisodeWorker(params, Path(root))
 
 
 def run_in_worker(task: EpisodeTask) -> dict[str, Any]:
-    """Process-pool task: run one episode in this process's worker."""
-    assert _WORKER is not None, "init_worker was not called"
-    return _WORKER.run(task)
+    """Pool task: run one episode in this process's worker."""
+    worker = worker_state()
+    assert isinstance(worker, EpisodeWorker), "init_worker was not called"
+    return worker.run(task)

@@ -7,7 +7,7 @@ sends the world velocity ``(v cos yaw, v sin yaw, omega)``, so it moves only alo
 heading, turns in place, and pulls a box by reversing and turning with it. Skid-steer
 wheel slip is modelled as a turning efficiency (only ``turn_efficiency`` of the
 commanded yaw rate is achieved) and the velocity-command noise as slowly varying
-factors on the executed ``v`` and ``omega`` (:class:`~namo_cli.realistic.noise.OUProcess`).
+factors on the executed ``v`` and ``omega`` (:class:`~namo_cli.sim.noise.OUProcess`).
 
 Why not pybullet_data's Husky URDF: ``../shared/notes/pybullet.md`` measured that its
 in-place turn reaches only 31-37 % of the commanded yaw rate (90 degrees took ~10 s),
@@ -33,31 +33,13 @@ import numpy as np
 import pybullet as pb
 
 from namo_cli.params import Params, RealisticParams, RobotParams, SimParams
-from namo_cli.realistic.noise import OUProcess
 from namo_cli.scenes.scene import Scene
+from namo_cli.sim.noise import OUProcess
 from namo_cli.sim.robot import HolonomicRobot, RobotSnapshot
 from namo_cli.sim.world import World, quiet_stdout
 
 #: Contact checks every this many physics steps (1/30 s at the default 1/60 s step).
 CONTACT_PERIOD_STEPS = 2
-
-
-def realistic_params(params: Params) -> Params:
-    """``params`` with the robot section replaced by the realistic base's geometry and limits.
-
-    Everything downstream (the belief's inflation, the strategies' speed, the pull
-    planner's disc) then plans for the Jackal-sized base.
-    """
-    import dataclasses
-
-    r = params.realistic
-    robot = RobotParams(
-        radius_m=r.radius_m,
-        speed_mps=r.speed_mps,
-        accel_mps2=r.accel_mps2,
-        yaw_rate_radps=r.yaw_rate_radps,
-    )
-    return dataclasses.replace(params, robot=robot)
 
 
 @dataclass(frozen=True)
@@ -196,7 +178,7 @@ class RealisticWorld(World):
         Args:
             scene: The scene.
             params: Parameters whose robot section is the realistic base's
-                (:func:`realistic_params`).
+                (:func:`namo_cli.platforms.tiers.realistic_params`).
             start_pose: ``(x [m], y [m], yaw [rad])``.
             command_rng: The generator of the velocity-command noise.
             gui: Open a GUI where a display exists.

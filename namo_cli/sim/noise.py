@@ -17,7 +17,7 @@ source on or off leaves the draws of the others unchanged.
   *estimated* frame (so a localisation error moves the box estimate too), plus Gaussian
   noise (the paper's ARTag).
 * **velocity-command noise**: :class:`OUProcess` factors on the executed ``(v, omega)``,
-  applied by the base (:mod:`namo_cli.realistic.diffdrive`).
+  applied by the base (:mod:`namo_cli.sim.diffdrive`).
 * **load failure**: a Bernoulli draw per load attempt; **in-transit slip**: one per pull,
   slipping at a uniform share of the pull. ``forced_load_failures`` / ``forced_slips``
   make the first attempts fail or slip deterministically (tests, demonstrations).
