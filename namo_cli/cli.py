@@ -101,8 +101,16 @@ def main_options(
             help="paper (params.yaml as is) | quick (small budgets, NOT the paper's scale).",
         ),
     ] = None,
+    verbose: Annotated[
+        bool,
+        typer.Option("--verbose", help="Show the physics engine's own output (banner, warnings)."),
+    ] = False,
 ) -> None:
     """Global options, shared by every stage."""
+    if verbose:
+        from namo_cli.quiet import import_pybullet_quietly
+
+        import_pybullet_quietly(verbose=True)
     # An explicit --params must exist; without one, ./params.yaml is used when present.
     params_path = params
     if params_path is None and Path("params.yaml").is_file():
@@ -205,12 +213,18 @@ def collect_costs(
         typer.Option("--workers", min=1, help="Processes (params: collect_costs.workers)."),
     ] = None,
     tier: Annotated[str | None, typer.Option("--tier", help=_TIER_HELP)] = None,
+    executor: Annotated[str, typer.Option("--executor", help="local | ray.")] = "local",
+    address: Annotated[
+        str | None, typer.Option("--address", help="Ray cluster address (with --executor ray).")
+    ] = None,
 ) -> None:
     """Run real removals in pybullet into the removal-time dataset (resumable)."""
     from stages import collect_costs as stage
 
     _tier_override(ctx, tier)
-    _print_summary(_run_stage(ctx, stage.run, n=n, workers=workers))
+    _print_summary(
+        _run_stage(ctx, stage.run, n=n, workers=workers, executor=executor, address=address)
+    )
 
 
 @app.command("train-cost")
@@ -346,6 +360,80 @@ def status(ctx: typer.Context) -> None:
     for row in rows:
         why = f"  ({row['why']})" if row["why"] else ""
         typer.echo(f"{row['stage']:26s} {row['status']}{why}")
+
+
+@app.command("import-scene")
+def import_scene(
+    ctx: typer.Context,
+    source: Annotated[
+        Path,
+        typer.Argument(
+            help="A namosim scenario (.svg, or the .yaml naming map_yaml) or a ROS "
+            "map_server map (.yaml)."
+        ),
+    ],
+    out: Annotated[
+        Path, typer.Option("--out", help="Scene file to write (.yaml); a map image goes beside it.")
+    ],
+    name: Annotated[
+        str | None, typer.Option("--name", help="Scene name (default: from the file name).")
+    ] = None,
+) -> None:
+    """Convert a floor plan (namosim scenario, ROS map) into a scene file every command takes."""
+    from stages import import_scene as stage
+
+    _print_summary(_run_stage(ctx, stage.run, source=source, out=out, name=name))
+
+
+scene_app = typer.Typer(help="Scene files: write new ones.", no_args_is_help=True)
+app.add_typer(scene_app, name="scene")
+
+
+@scene_app.command("new")
+def scene_new(
+    ctx: typer.Context,
+    seed: Annotated[
+        int, typer.Option("--seed", min=0, help="Layout seed: same seed and options, same scene.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Scene file to write (.yaml).")],
+    name: Annotated[
+        str | None, typer.Option("--name", help="Scene name (default: the file's stem).")
+    ] = None,
+    width_m: Annotated[
+        float | None, typer.Option("--width-m", help="Layout width [m] (maps.procedural).")
+    ] = None,
+    height_m: Annotated[
+        float | None, typer.Option("--height-m", help="Layout height [m] (maps.procedural).")
+    ] = None,
+    boxes: Annotated[
+        int | None, typer.Option("--boxes", help="Movable boxes on the shortest path.")
+    ] = None,
+    corridor_width_min_m: Annotated[
+        float | None, typer.Option("--corridor-width-min-m", help="Narrowest corridor [m].")
+    ] = None,
+    corridor_width_max_m: Annotated[
+        float | None, typer.Option("--corridor-width-max-m", help="Widest corridor [m].")
+    ] = None,
+    door_width_m: Annotated[
+        float | None, typer.Option("--door-width-m", help="Door opening [m].")
+    ] = None,
+    clutter_max: Annotated[
+        int | None, typer.Option("--clutter-max", help="At most this many furniture blocks.")
+    ] = None,
+) -> None:
+    """Write a seeded procedural layout (rooms, corridor, doors, boxes) as a scene file."""
+    from stages import scene_new as stage
+
+    options = {
+        "width_m": width_m,
+        "height_m": height_m,
+        "boxes": boxes,
+        "corridor_width_min_m": corridor_width_min_m,
+        "corridor_width_max_m": corridor_width_max_m,
+        "door_width_m": door_width_m,
+        "clutter_max": clutter_max,
+    }
+    _print_summary(_run_stage(ctx, stage.run, seed=seed, out_path=out, name=name, **options))
 
 
 @app.command("params")

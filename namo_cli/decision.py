@@ -21,6 +21,7 @@ from typing import Literal
 import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
+from namo_cli.failures import Failure
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.grid import GridSpec
 from namo_cli.planning.motion import grasp_pose
@@ -61,6 +62,7 @@ class Decision:
         removal_time_s: Estimated time to goal by removal [s]; ``nan`` when not estimated.
         detour: The detour path, when computed.
         stock: The stock pose, when proposed.
+        failure: Why, when the action is ``fail``.
     """
 
     action: Action
@@ -69,6 +71,7 @@ class Decision:
     removal_time_s: float = math.nan
     detour: GridPath | None = None
     stock: StockProposal | None = None
+    failure: Failure | None = None
 
 
 def bypass_time_s(detour: GridPath | None, speed_mps: float) -> float:
@@ -131,7 +134,13 @@ def choose(
 ) -> Decision:
     """The decision of III-C from the two estimates (ties go to bypass: no interaction)."""
     if math.isinf(bypass_s) and math.isinf(removal_s):
-        return Decision("fail", "neither a detour nor a stock region", bypass_s, removal_s)
+        return Decision(
+            "fail",
+            "neither a detour nor a stock region",
+            bypass_s,
+            removal_s,
+            failure=Failure.NO_DETOUR_NO_STOCK,
+        )
     if removal_s < bypass_s:
         return Decision("remove", "removal predicted faster", bypass_s, removal_s, detour, stock)
     return Decision("bypass", "bypass predicted faster", bypass_s, removal_s, detour, stock)

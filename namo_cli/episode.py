@@ -26,6 +26,7 @@ import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.decision import Decision, Detection
+from namo_cli.failures import Failure, failure_of_follow
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.params import Params
@@ -67,6 +68,7 @@ class EpisodeRecord:
     seed: int
     success: bool = False
     failure_reason: str = ""
+    failure_detail: str = ""
     total_s: float = math.nan
     planning_s: float = 0.0
     execution_s: float = 0.0
@@ -148,7 +150,7 @@ class EpisodeRunner:
         with self.s.clock.measure("global_path"):
             self.s.path = self.s.belief.plan(platform.localise(start), goal)
         if self.s.path is None:
-            self._finish(False, "no_path_to_goal")
+            self._finish(False, Failure.NO_PATH_TO_GOAL)
         else:
             record.initial_path_m = self.s.path.length_m
             record.initial_path_xy_m = self.spec.cells_to_world(self.s.path.cells).round(4).tolist()
@@ -226,23 +228,23 @@ class EpisodeRunner:
                 return None
             reason = self._follow()
             if reason == "reached":
-                self._finish(True, "")
+                self._finish(True, None)
                 return None
             if reason == "monitor":
                 if len(self.record.decisions) >= MAX_DECISIONS:
-                    self._finish(False, "too_many_decisions")
+                    self._finish(False, Failure.TOO_MANY_DECISIONS)
                     return None
                 return self._detection()
             replans = self.record.extra["replans"]
             if reason != "stuck" or len(replans) >= self.platform.recovery.max_replans:
-                self._finish(False, reason)
+                self._finish(False, failure_of_follow(reason), reason)
                 return None
             x, y, _ = self.platform.pose()
             replans.append({"t_s": round(self.world.time_s, 3), "robot_xy_m": [x, y]})
             with self.s.clock.measure("global_path"):
                 self.s.path = self.s.belief.plan((x, y), self.goal)
             if self.s.path is None:
-                self._finish(False, "stuck_and_no_path")
+                self._finish(False, Failure.STUCK_NO_PATH)
                 return None
 
     def _follow(self) -> str:
@@ -306,7 +308,7 @@ class EpisodeRunner:
         }
         s.record.decisions.append(entry)
         if decision.action == "fail":
-            self._finish(False, decision.reason)
+            self._finish(False, decision.failure or Failure.NO_DETOUR_NO_STOCK, decision.reason)
             return
         if decision.action == "bypass":
             assert decision.detour is not None
@@ -367,15 +369,15 @@ class EpisodeRunner:
                 with s.clock.measure("global_path"):
                     s.path = s.belief.plan((rx, ry), self.goal)
             if s.path is None:
-                self._finish(False, "no_path_after_removal")
+                self._finish(False, Failure.NO_PATH_AFTER_REMOVAL)
             return
         if not recovery.recover_failed_removal:
             s.belief.boxes[name] = KnownBox(name, outcome.box_final, size)
             s.belief.avoid.add(name)
-            self._finish(False, f"removal_{outcome.reason}")
+            self._finish(False, Failure.REMOVAL_FAILED, outcome.reason)
             return
         if outcome.reason == "budget" or world.time_s >= params.sim.episode_budget_s:
-            self._finish(False, "budget")
+            self._finish(False, Failure.BUDGET, outcome.reason)
             return
         if outcome.loaded:
             # The box moved (it slipped, or was let go after a stuck pull): re-detect it
@@ -387,7 +389,7 @@ class EpisodeRunner:
             with s.clock.measure("global_path"):
                 s.path = s.belief.plan((rx, ry), self.goal)
             if s.path is None:
-                self._finish(False, f"removal_{outcome.reason}_and_no_path")
+                self._finish(False, Failure.REMOVAL_FAILED_NO_PATH, outcome.reason)
             return
         entry["removal_failure"] = outcome.reason
         self._fall_back(name, (rx, ry), outcome.reason, entry)
@@ -424,16 +426,17 @@ class EpisodeRunner:
         with s.clock.measure("detour"):
             s.path = s.belief.plan(xy, self.goal)
         if s.path is None:
-            self._finish(False, f"removal_{reason}_and_no_detour")
+            self._finish(False, Failure.REMOVAL_UNPLANNED_NO_DETOUR, reason)
         else:
             entry["fallback"] = "bypass"
 
-    def _finish(self, success: bool, reason: str) -> None:
+    def _finish(self, success: bool, failure: Failure | None, detail: str = "") -> None:
         s, world = self.s, self.world
         self._sample(world)
         record = s.record
         record.success = success
-        record.failure_reason = reason
+        record.failure_reason = "" if failure is None else failure.value
+        record.failure_detail = detail
         record.execution_s = world.time_s
         record.planning_s = s.clock.total_s
         record.planning_breakdown_s = dict(s.clock.components)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from namo_cli.decision import Decision, Detection, bypass_time_s
+from namo_cli.failures import Failure
 from namo_cli.strategies import plan_detour, propose_stock
 
 if TYPE_CHECKING:
@@ -49,7 +50,14 @@ class OracleStrategy:
         if stock is not None:
             options.append(Decision("remove", "oracle", stock=stock))
         if not options:
-            runner.apply(detection, Decision("fail", "neither a detour nor a stock region"))
+            runner.apply(
+                detection,
+                Decision(
+                    "fail",
+                    "neither a detour nor a stock region",
+                    failure=Failure.NO_DETOUR_NO_STOCK,
+                ),
+            )
             return runner.record
         index = len(runner.record.decisions)
         snap = runner.snapshot()

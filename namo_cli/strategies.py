@@ -32,6 +32,7 @@ from namo_cli.decision import (
     choose,
     removal_time_s,
 )
+from namo_cli.failures import Failure
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.pathmap import dilated_path
 from namo_cli.removal.types import PULL_CLEARANCE_M
@@ -100,10 +101,14 @@ def stock_situation(detection: Detection, ctx: StrategyContext) -> StockSituatio
     )
 
 
-def bypass_decision(detour: GridPath | None, speed_mps: float, reason: str) -> Decision:
-    """Take the detour, or fail when there is none."""
+def bypass_decision(
+    detour: GridPath | None, speed_mps: float, reason: str, failure: Failure = Failure.NO_DETOUR
+) -> Decision:
+    """Take the detour, or fail (with ``failure``) when there is none."""
     if detour is None:
-        return Decision("fail", f"{reason}; no detour exists", bypass_time_s=math.inf)
+        return Decision(
+            "fail", f"{reason}; no detour exists", bypass_time_s=math.inf, failure=failure
+        )
     return Decision("bypass", reason, bypass_time_s=bypass_time_s(detour, speed_mps), detour=detour)
 
 
@@ -127,7 +132,12 @@ class RemovalStrategy:
         stock = propose_stock(detection, ctx)
         if stock is not None:
             return Decision("remove", "priority removal", stock=stock)
-        return bypass_decision(plan_detour(detection, ctx), ctx.speed_mps, "no stock region found")
+        return bypass_decision(
+            plan_detour(detection, ctx),
+            ctx.speed_mps,
+            "no stock region found",
+            Failure.NO_DETOUR_NO_STOCK,
+        )
 
 
 @dataclass(frozen=True)

@@ -125,6 +125,20 @@ def table_markdown(summary: pd.DataFrame, tier: str, title: str, paper_table: st
     return "\n".join(lines) + "\n"
 
 
+def failure_counts(frame: pd.DataFrame) -> str:
+    """Markdown: failed episodes per environment and strategy, grouped by the closed set of
+    failure reasons (:class:`namo_cli.failures.Failure`)."""
+    failed = frame[~frame["success"].astype(bool)]
+    lines = ["", "## Failures by reason", ""]
+    if failed.empty:
+        return "\n".join([*lines, "None: every episode reached its goal.", ""])
+    lines += ["| env | strategy | reason | episodes |", "| --- | --- | --- | ---: |"]
+    counts = failed.groupby(["scene", "strategy", "failure_reason"]).size()
+    for (scene, strategy, reason), count in counts.items():
+        lines.append(f"| {scene} | {strategy} | {reason} | {int(count)} |")
+    return "\n".join(lines) + "\n"
+
+
 def failure_notes(frame: pd.DataFrame) -> str:
     """Markdown under Table III: every failed episode with its reason, and recovery counts."""
     lines = ["", "## Failures", ""]
@@ -132,12 +146,13 @@ def failure_notes(frame: pd.DataFrame) -> str:
     if failed.empty:
         lines.append("None: every episode reached its goal.")
     else:
-        lines.append("| env | strategy | seed | reason | decisions | sim time (s) |")
-        lines.append("| --- | --- | ---: | --- | --- | ---: |")
+        lines.append("| env | strategy | seed | reason | detail | decisions | sim time (s) |")
+        lines.append("| --- | --- | ---: | --- | --- | --- | ---: |")
         for _, r in failed.sort_values(["scene", "strategy", "seed"]).iterrows():
             lines.append(
                 f"| {r['scene']} | {r['strategy']} | {int(r['seed'])} | {r['failure_reason']} "
-                f"| {r['actions'] or '-'} | {float(r['execution_s']):.1f} |"
+                f"| {r.get('failure_detail', '') or '-'} | {r['actions'] or '-'} "
+                f"| {float(r['execution_s']):.1f} |"
             )
     lines += [
         "",

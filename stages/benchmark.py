@@ -40,9 +40,9 @@ from namo_cli.params import Params
 from namo_cli.pipeline import code_version, write_meta
 from namo_cli.platforms.tiers import tier_spec
 from namo_cli.progress import progress_bar
-from namo_cli.scenes.registry import resolve_scene
+from namo_cli.scenes.registry import expand_scene_sets, resolve_scene
 from namo_cli.strategies import strategy_names
-from namo_cli.tables import failure_notes, summarise, table_markdown
+from namo_cli.tables import failure_counts, failure_notes, summarise, table_markdown
 
 STAGE = "benchmark"
 
@@ -135,7 +135,7 @@ def run(
     strategy_list = parse_list(
         strategies or ",".join(bp.strategies), "strategies", "strategy", strategy_names()
     )
-    env_list = parse_list(envs, "envs", "scene")
+    env_list = expand_scene_sets(parse_list(envs, "envs", "scene"))
     for env in env_list:
         resolve_scene(env)
     # Fail fast on a missing artifact (a cost network, a policy) before any episode runs.
@@ -214,6 +214,7 @@ def write_outputs(
     spec = tier_spec(tier)
     table_path = out_dir / spec.table_file
     text = table_markdown(summary, tier, spec.table_title, spec.table_id)
+    text += failure_counts(frame[frame["tier"] == tier])
     if spec.failure_notes:
         # Every failure with its reason, and the recovery counts, under the table.
         text += failure_notes(frame[frame["tier"] == tier])

@@ -23,9 +23,10 @@ from namo_cli.experiments.benchmark import record_from_row
 from namo_cli.figures import save_strategy_panels, save_total_time_bars
 from namo_cli.params import Params
 from namo_cli.pipeline import write_meta
+from namo_cli.platforms.tiers import TIERS, tier_spec
 from namo_cli.scenes.raster import rasterize_scene
 from namo_cli.scenes.registry import resolve_scene
-from namo_cli.tables import STRATEGY_LABELS, paper_tables
+from namo_cli.tables import STRATEGY_LABELS, failure_counts, paper_tables
 
 STAGE = "report"
 
@@ -63,13 +64,9 @@ def cost_section(paths: ArtifactPaths) -> list[str]:
     """The cost network's metrics beside the paper's, per tier, if trained."""
     out = ["## Removal-time estimator (section IV-A.3 / IV-B.3)", ""]
     paper = paper_tables()["cost_estimation"]
-    costs = paths.stage_dir("train-cost")
     found = False
-    for tier, paper_key, name in (
-        ("simple", "pybullet", "metrics.json"),
-        ("realistic", "gazebo", "metrics_realistic.json"),
-    ):
-        path = costs / name
+    for tier, paper_key in (("simple", "pybullet"), ("realistic", "gazebo")):
+        path = paths.cost_metrics(tier_spec(tier).file_suffix)
         if not path.exists():
             continue
         found = True
@@ -138,10 +135,8 @@ def run(params: Params, root: Path) -> dict[str, Any]:
     lines += [""]
 
     figures = []
-    for tier, table, title, md in (
-        ("simple", "table2", "Table II: average timings (pybullet tier)", "table2.md"),
-        ("realistic", "table3", "Table III: average total time (realistic tier)", "table3.md"),
-    ):
+    for spec in TIERS.values():
+        tier, table, title, md = spec.name, spec.table_id, spec.table_title, spec.table_file
         lines += [f"## {title}", ""]
         if not (summary["tier"] == tier).any():
             lines += [f"Not run yet: `namo benchmark --tier {tier}` makes it.", ""]
@@ -152,6 +147,7 @@ def run(params: Params, root: Path) -> dict[str, Any]:
             "`artifacts/benchmark/`.",
             "",
         ]
+        lines += [failure_counts(episodes[episodes["tier"] == tier]).strip(), ""]
         bars = out / f"total_time_{tier}.png"
         save_total_time_bars(bars, summary, tier)
         figures.append(bars.name)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,8 +43,15 @@ class EpisodeTask:
 
     @property
     def key(self) -> str:
-        """A file-name-safe unique key."""
-        return f"{self.tier}__{self.env}__{self.strategy}__{self.seed:05d}"
+        """A file-name-safe unique key (a scene file path or a plug-in strategy's
+        ``package.module:Class`` is folded into a safe name plus a checksum)."""
+        return f"{self.tier}__{_safe(self.env)}__{_safe(self.strategy)}__{self.seed:05d}"
+
+
+def _safe(text: str) -> str:
+    if re.fullmatch(r"[A-Za-z0-9_-]+", text):
+        return text
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", text)[-40:] + f"-{zlib.crc32(text.encode()):08x}"
 
 
 def episode_tasks(
@@ -67,6 +76,7 @@ def flatten_record(record: dict[str, Any], tier: str) -> dict[str, Any]:
         "seed": int(record["seed"]),
         "success": bool(record["success"]),
         "failure_reason": record["failure_reason"],
+        "failure_detail": record.get("failure_detail", ""),
         "total_s": float(record["total_s"]),
         "planning_s": float(record["planning_s"]),
         "execution_s": float(record["execution_s"]),

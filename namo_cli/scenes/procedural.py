@@ -292,7 +292,8 @@ def _draw_layout(rng: np.random.Generator, p: ProceduralParams) -> tuple[_Layout
 
 
 def _to_world(rect: tuple[float, ...], transpose: bool) -> Rect:
-    u0, v0, u1, v1 = (round(float(v), 3) for v in rect)
+    # "+ 0.0" turns a rounded -0.0 into 0.0 (same cells; a cleaner scene file).
+    u0, v0, u1, v1 = (round(float(v), 3) + 0.0 for v in rect)
     return Rect(v0, u0, v1, u1) if transpose else Rect(u0, v0, u1, v1)
 
 

@@ -14,7 +14,9 @@ import numpy as np
 from namo_cli.errors import SceneError
 from namo_cli.geometry.grid import GridSpec, rasterize_aabb, rasterize_rectangle
 from namo_cli.geometry.inflate import inflate
-from namo_cli.scenes.scene import MovableBox, OccupancyImage, Rect, Scene
+from namo_cli.scenes.occupancy import OccupancyImage
+from namo_cli.scenes.polygon import rasterize_rings
+from namo_cli.scenes.scene import MovableBox, Rect, Scene
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,8 +47,19 @@ class SceneGrid:
 
 
 def box_mask(spec: GridSpec, box: MovableBox) -> np.ndarray:
-    """``(H, W) bool`` footprint of a movable box."""
+    """``(H, W) bool`` footprint of a movable box (a rectangle, or its polygon)."""
+    if box.outline_m is not None:
+        return rasterize_rings(spec, [box.footprint()])
     return rasterize_rectangle(spec, (box.x_m, box.y_m), (box.size_x_m, box.size_y_m), box.yaw_rad)
+
+
+def box_mask_at(
+    spec: GridSpec, box: MovableBox, x_m: float, y_m: float, yaw_rad: float
+) -> np.ndarray:
+    """``(H, W) bool`` footprint of ``box`` moved to pose ``(x_m, y_m, yaw_rad)`` [m, rad]."""
+    if box.outline_m is not None:
+        return rasterize_rings(spec, [box.footprint_at(x_m, y_m, yaw_rad)])
+    return rasterize_rectangle(spec, (x_m, y_m), (box.size_x_m, box.size_y_m), yaw_rad)
 
 
 def rect_mask(spec: GridSpec, rect: Rect) -> np.ndarray:
@@ -92,7 +105,8 @@ def validate_scene(scene: Scene, robot_radius_m: float, resolution_m: float) -> 
 
     Rejected: a start or goal region, or a box, leaving the bounds; a start or goal
     region overlapping a static obstacle or a movable box; a region with no cell where
-    the robot (a disc of ``robot_radius_m``) fits.
+    the robot (a disc of ``robot_radius_m``) fits; a box in a static obstacle; two boxes
+    overlapping (more than 5 % of the smaller footprint).
 
     Raises:
         SceneError: One line naming the scene and the fault.
@@ -127,6 +141,11 @@ def validate_scene(scene: Scene, robot_radius_m: float, resolution_m: float) -> 
     for box, mask in zip(scene.boxes, grid.box_masks, strict=True):
         if (mask & grid.static).sum() > 0.05 * max(mask.sum(), 1):
             raise SceneError(f"scene '{scene.name}': box '{box.name}' lies in a static obstacle")
+    for i, (a, ma) in enumerate(zip(scene.boxes, grid.box_masks, strict=True)):
+        for b, mb in zip(scene.boxes[i + 1 :], grid.box_masks[i + 1 :], strict=True):
+            # Boxes that merely touch share a row of boundary cells; overlap is more.
+            if (ma & mb).sum() > 0.05 * max(min(ma.sum(), mb.sum()), 1):
+                raise SceneError(f"scene '{scene.name}': boxes '{a.name}' and '{b.name}' overlap")
     return grid
 
 

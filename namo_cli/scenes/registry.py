@@ -4,15 +4,20 @@ Scene files live in ``namo_cli/scenes/data/``. The evaluation environments ``a``
 and the realistic ones ``A``..``C`` differ only by case, so their files carry a prefix
 (``eval_a.yaml``, ``realistic_A.yaml``): a clone on a case-insensitive file system
 (macOS, Windows) must not merge them. ``resolve_scene`` accepts a shipped scene's name or
-a path to a scene file anywhere.
+a path to a scene file anywhere, or a member of a seeded layout family
+(:mod:`namo_cli.scenes.families`: ``borderline_007``, ``doorways_s3_012``); a family's
+name alone (``borderline``) stands for its benchmark set in ``benchmark --envs``
+(:func:`expand_scene_sets`).
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
 from namo_cli.errors import SceneError
+from namo_cli.scenes.families import FAMILIES, scene_from_family_name, set_scene_names
 from namo_cli.scenes.scene import Scene, load_scene_file
 
 #: The paper's environments (scene name -> file), in the order the paper introduces them.
@@ -58,8 +63,30 @@ def resolve_scene(name_or_path: str) -> Scene:
     """
     if name_or_path in PAPER_SCENES:
         return load_scene_file(scene_data_dir() / PAPER_SCENES[name_or_path])
+    family = _family_scene(name_or_path)
+    if family is not None:
+        return family
     candidate = Path(name_or_path)
     if candidate.suffix in {".yaml", ".yml"} or candidate.is_file():
         return load_scene_file(candidate)
     known = ", ".join(PAPER_SCENES)
-    raise SceneError(f"unknown scene '{name_or_path}' (known: {known}; or give a scene file path)")
+    raise SceneError(
+        f"unknown scene '{name_or_path}' (known: {known}; a layout family member such as "
+        f"{next(iter(FAMILIES))}_007; or a scene file path, e.g. one written by "
+        "`namo scene new` or `namo import-scene`)"
+    )
+
+
+@lru_cache(maxsize=1024)
+def _family_scene(name: str) -> Scene | None:
+    # Drawing a family member costs 10-90 ms: a benchmark resolves each name many times.
+    return scene_from_family_name(name)
+
+
+def expand_scene_sets(names: list[str]) -> list[str]:
+    """``names`` with every layout-family name (``borderline``) replaced by the names of
+    its benchmark set (``borderline_000`` ...), in order."""
+    out: list[str] = []
+    for name in names:
+        out.extend(set_scene_names(name) if name in FAMILIES else [name])
+    return out

@@ -20,8 +20,10 @@ plan through space nobody has seen, so :class:`OccupancyImage.occupied` is "not 
 Image row 0 is the top of the picture (highest y); the grid convention
 (``geometry/grid.py``) puts row 0 at the lowest y, so rows are flipped on reading.
 A non-zero origin yaw is rejected: a rotated map would not stay axis-aligned on the
-scene's grid (map_server's own consumers mostly ignore it too). The origin places the
-map in the scene's world ``[0, W] x [0, H]``; what falls outside it is cut off.
+scene's grid (map_server's own consumers mostly ignore it too). Any origin, negative
+included, is taken as is: the scene that holds the map places it with its own
+``origin_m`` (the map frame's point at the scene's ``(0, 0)``) and refuses a map that
+would leave its bounds, rather than cut it.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np
 import yaml
 
 from namo_cli.errors import SceneError
-from namo_cli.scenes.scene import OccupancyImage
+from namo_cli.scenes.occupancy import OccupancyImage
 
 MAP_MODES: tuple[str, ...] = ("trinary", "scale", "raw")
 _REQUIRED = ("image", "resolution", "origin", "occupied_thresh", "free_thresh", "negate")
@@ -48,8 +50,12 @@ def _number(data: dict[str, Any], key: str, where: str) -> float:
     return float(value)
 
 
-def _read_pixels(image_path: Path, where: str) -> np.ndarray:
-    """The image as ``(H, W) float`` grey values in 0..255, row 0 at the top."""
+def read_map_pixels(image_path: Path, where: str) -> np.ndarray:
+    """A map image as ``(H, W) float`` grey values in 0..255, row 0 at the top.
+
+    Raises:
+        SceneError: ``<where>: ...``: the image is missing or unreadable.
+    """
     if not image_path.is_file():
         raise SceneError(f"{where}: map image {image_path} not found")
     from skimage import io
@@ -162,7 +168,7 @@ def load_ros_map(yaml_path: Path) -> OccupancyImage:
     image_path = Path(data["image"])
     if not image_path.is_absolute():
         image_path = yaml_path.parent / image_path
-    values = _read_pixels(image_path, where)
+    values = read_map_pixels(image_path, where)
     _occupied, free = classify_pixels(values, mode, bool(negate), occupied_thresh, free_thresh)
     # Unknown (and, in scale mode, uncertain) cells are obstacles for planning.
     return OccupancyImage(
@@ -180,17 +186,20 @@ def save_ros_map(
     resolution_m: float,
     origin_xy_m: tuple[float, float] = (0.0, 0.0),
     unknown: np.ndarray | None = None,
+    image_suffix: str = ".pgm",
 ) -> Path:
-    """Write a binary PGM + map_server YAML (trinary, the ROS defaults' thresholds).
+    """Write a map_server image + YAML (trinary, the ROS defaults' thresholds).
 
     Occupied cells are written 0 (black), free 254, unknown 205, as ``map_saver`` does.
 
     Args:
-        yaml_path: The YAML to write; the image goes beside it with suffix ``.pgm``.
+        yaml_path: The YAML to write; the image goes beside it with ``image_suffix``.
         occupied: ``(H, W) bool``, row 0 at the lowest y (the grid convention).
         resolution_m: Pixel side [m/px].
         origin_xy_m: World position of the lower-left pixel's corner [m].
         unknown: Optional ``(H, W) bool`` of unknown cells (written grey).
+        image_suffix: ``.pgm`` (binary, as map_saver) or ``.png`` (compressed: building
+            maps of 900 x 900 px shrink from 0.8 MB to a few kB).
 
     Returns:
         The image path.
@@ -201,11 +210,18 @@ def save_ros_map(
     if unknown is not None:
         pixels[np.asarray(unknown, dtype=bool)] = 205
     pixels[occupied] = 0
-    pixels = pixels[::-1]
+    pixels = np.ascontiguousarray(pixels[::-1])
     h, w = pixels.shape
-    image_path = yaml_path.with_suffix(".pgm")
-    header = f"P5\n# namo map, {resolution_m} m/pixel\n{w} {h}\n255\n".encode("ascii")
-    image_path.write_bytes(header + pixels.tobytes())
+    if image_suffix not in (".pgm", ".png"):
+        raise ValueError(f"image_suffix must be .pgm or .png, got {image_suffix!r}")
+    image_path = yaml_path.with_suffix(image_suffix)
+    if image_suffix == ".png":
+        from skimage import io
+
+        io.imsave(str(image_path), pixels, check_contrast=False)
+    else:
+        header = f"P5\n# namo map, {resolution_m} m/pixel\n{w} {h}\n255\n".encode("ascii")
+        image_path.write_bytes(header + pixels.tobytes())
     # Written by hand to keep map_server's usual layout (origin as a flow list).
     yaml_path.write_text(
         f"image: {json.dumps(image_path.name)}\n"

@@ -33,10 +33,11 @@ import numpy as np
 import pybullet as pb
 
 from namo_cli.params import Params, RealisticParams, RobotParams, SimParams
+from namo_cli.quiet import quiet_c_output
 from namo_cli.scenes.scene import Scene
 from namo_cli.sim.noise import OUProcess
 from namo_cli.sim.robot import HolonomicRobot, RobotSnapshot
-from namo_cli.sim.world import World, quiet_stdout
+from namo_cli.sim.world import World
 
 #: Contact checks every this many physics steps (1/30 s at the default 1/60 s step).
 CONTACT_PERIOD_STEPS = 2
@@ -186,7 +187,7 @@ class RealisticWorld(World):
         world = cls.from_scene(scene, params.robot, params.sim, gui, start_pose=start_pose)
         assert isinstance(world, RealisticWorld) and world.robot is not None
         # from_scene builds the holonomic base: swap it for the differential drive.
-        with quiet_stdout():
+        with quiet_c_output():
             pb.removeBody(world.robot.body_id, physicsClientId=world.client)
             world.robot = DiffDriveRobot(
                 world.client,

@@ -18,11 +18,9 @@ Every pybullet call names ``physicsClientId``, so worlds in one process are inde
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import os
 import sys
 import warnings
-from collections.abc import Iterator
 from dataclasses import dataclass
 from types import TracebackType
 from typing import TYPE_CHECKING
@@ -31,6 +29,7 @@ import numpy as np
 import pybullet as pb
 
 from namo_cli.params import RobotParams, SimParams
+from namo_cli.quiet import quiet_c_output
 from namo_cli.scenes.scene import MovableBox, OccupancyImage, Scene
 
 if TYPE_CHECKING:
@@ -44,41 +43,6 @@ WALL_THICKNESS_M = 0.2
 """Thickness of the bound walls, built outside ``[0, W] x [0, H]`` [m]."""
 _MAX_CHILDREN = 256
 """Boxes per compound body when a real map's cells are built (keeps each body's tree small)."""
-
-
-def _flush_c_stdio() -> None:
-    """Flush the C library's stdout buffer (a pipe is block-buffered: without this, the
-    engine's text would come out after fd 1 is restored)."""
-    with contextlib.suppress(Exception):
-        ctypes.CDLL(None).fflush(None)
-
-
-@contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Send the process's file descriptor 1 to ``/dev/null`` for the block.
-
-    pybullet's C code prints with ``printf`` (GUI start-up, some warnings), which bypasses
-    ``sys.stdout`` and would interleave with machine-readable output such as
-    ``namo run --json``. Python's own ``print`` inside the block is silenced too.
-    """
-    with contextlib.suppress(AttributeError, OSError, ValueError):
-        sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:  # fd 1 is closed: nothing to guard
-        yield
-        return
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        with contextlib.suppress(AttributeError, OSError, ValueError):
-            sys.stdout.flush()
-        _flush_c_stdio()
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
 
 
 @dataclass(frozen=True)
@@ -115,7 +79,7 @@ class World:
                 mode = pb.GUI
             else:
                 warnings.warn("no display: the pybullet world runs DIRECT", stacklevel=2)
-        with quiet_stdout():
+        with quiet_c_output():
             self.client: int = pb.connect(mode)
         if self.client < 0:
             raise RuntimeError("pybullet could not connect a physics client")
@@ -165,7 +129,7 @@ class World:
 
         world = cls(sim, gui=gui)
         try:
-            with quiet_stdout():
+            with quiet_c_output():
                 world._build_ground()
                 for rect in scene.static:
                     world._add_static_box(rect.x_min, rect.y_min, rect.x_max, rect.y_max)
@@ -245,19 +209,28 @@ class World:
     def _add_movable_box(self, box: MovableBox, height: float) -> int:
         if box.name in self.box_ids:
             raise ValueError(f"two movable boxes are named {box.name!r}")
-        half = [box.size_x_m / 2.0, box.size_y_m / 2.0, height / 2.0]
-        shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
-        body = pb.createMultiBody(
-            box.mass_kg,
-            shape,
-            self._visual_box(half, [0.2, 0.7, 0.2, 1.0]),
-            basePosition=[box.x_m, box.y_m, height / 2.0],
-            baseOrientation=pb.getQuaternionFromEuler([0.0, 0.0, box.yaw_rad]),
-            physicsClientId=self.client,
-        )
-        pb.changeDynamics(
-            body, -1, lateralFriction=self.sim.box_friction, physicsClientId=self.client
-        )
+        if box.outline_m is not None:
+            # A polygon movable, simulated as its shape (convex pieces on fixed joints).
+            from namo_cli.sim.shapes import create_polygon_body
+
+            rgba = [0.2, 0.7, 0.2, 1.0] if self._gui else None
+            body = create_polygon_body(self.client, box, height, self.sim.box_friction, rgba)
+        else:
+            half = [box.size_x_m / 2.0, box.size_y_m / 2.0, height / 2.0]
+            shape = pb.createCollisionShape(
+                pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client
+            )
+            body = pb.createMultiBody(
+                box.mass_kg,
+                shape,
+                self._visual_box(half, [0.2, 0.7, 0.2, 1.0]),
+                basePosition=[box.x_m, box.y_m, height / 2.0],
+                baseOrientation=pb.getQuaternionFromEuler([0.0, 0.0, box.yaw_rad]),
+                physicsClientId=self.client,
+            )
+            pb.changeDynamics(
+                body, -1, lateralFriction=self.sim.box_friction, physicsClientId=self.client
+            )
         self.box_ids[box.name] = body
         self._box_names[body] = box.name
         return body
@@ -359,7 +332,7 @@ class World:
             return
         self._closed = True
         self._snapshots.clear()
-        with quiet_stdout(), contextlib.suppress(pb.error):
+        with quiet_c_output(), contextlib.suppress(pb.error):
             pb.disconnect(physicsClientId=self.client)
 
     def __enter__(self) -> World:

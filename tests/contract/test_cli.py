@@ -89,3 +89,30 @@ def test_console_script_error_is_one_line_on_stderr(tmp_path: Path) -> None:
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert lines == ["namo: error: --set: unknown parameter 'bogus'"]
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("run", "--scene", "e", "--tier", "gazebo"), "unknown tier 'gazebo'"),
+        (("run", "--scene", "e", "--strategy", "fly"), "unknown strategy 'fly'"),
+        (("benchmark", "--envs", "a,q"), "unknown scene 'q'"),
+        (("collect-costs", "--n", "1", "--executor", "slurm"), "unknown executor 'slurm'"),
+    ],
+)
+def test_errors_past_the_engine_import_are_one_line(
+    tmp_path: Path, args: tuple[str, ...], needle: str
+) -> None:
+    """Commands that import pybullet (whose C code prints a banner) still fail in one line:
+    the engine's output is kept out of the terminal unless --verbose."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "namo_cli.cli", "--artifacts", str(tmp_path / "a"), *args],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("namo: error:") and needle in lines[0], lines
+    assert "pybullet" not in proc.stdout

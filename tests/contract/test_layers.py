@@ -17,7 +17,13 @@ ROOT = Path(__file__).resolve().parents[2]
 
 #: Lowest first; a module belongs to the first layer one of whose prefixes it starts with.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("namo_cli.errors", "namo_cli.timing", "namo_cli.progress", "namo_cli.quiet"),
+    (
+        "namo_cli.errors",
+        "namo_cli.failures",
+        "namo_cli.timing",
+        "namo_cli.progress",
+        "namo_cli.quiet",
+    ),
     ("namo_cli.params", "namo_cli.artifacts"),
     ("namo_cli.geometry",),
     ("namo_cli.scenes",),

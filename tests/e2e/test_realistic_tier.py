@@ -37,7 +37,7 @@ def test_table3_has_the_papers_values_and_explains_every_failure(bench_root: Pat
     assert "| C | Priority bypass | 1 | 0% |" in table  # no detour round box1 in C
     assert "105.1 ± 8.6" in table  # the paper's priority removal on C
     failures = table.split("## Failures")[1].split("## Recovery")[0]
-    assert "| C | bypass | 0 | priority bypass; no detour exists |" in failures
+    assert "| C | bypass | 0 | no_detour | priority bypass; no detour exists |" in failures
     assert "## Recovery (beyond the paper)" in table
 
 
@@ -67,7 +67,7 @@ def test_rerun_reuses_the_realistic_parts(bench_root: Path) -> None:
 def test_run_stage_realistic_writes_its_own_record_and_picture(tmp_path: Path) -> None:
     rec = run_stage.run(PARAMS, tmp_path, scene="C", strategy="bypass", seed=0, tier="realistic")
     assert rec["tier"] == "realistic" and not rec["success"]
-    assert "no detour" in rec["failure_reason"]
+    assert rec["failure_reason"] == "no_detour"
     assert (tmp_path / "runs" / "C_bypass-realistic_seed0.png").is_file()
     saved = json.loads((tmp_path / "runs" / "C_bypass-realistic_seed0.json").read_text())
     assert saved["extra"]["goal_error_m"] > 1.0

@@ -13,10 +13,10 @@ from namo_cli.geometry.grid import GridSpec, rasterize_aabb
 from namo_cli.params import Params, RealisticParams
 from namo_cli.planning.motion import MOVE_ANGLES_RAD, grasp_pose, plan_pull, translation_mask
 from namo_cli.platforms.tiers import realistic_params
+from namo_cli.scenes.scene import MovableBox, Rect, Scene
 from namo_cli.sim.diffdrive import RealisticWorld
 from namo_cli.sim.drive import drive_path, follow_pull, pull_primitives, turn_to
 from namo_cli.sim.noise import Perception, noise_generators, silenced
-from namo_cli.scenes.scene import MovableBox, Rect, Scene
 
 QUIET = silenced(RealisticParams())
 

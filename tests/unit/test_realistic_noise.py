@@ -11,9 +11,9 @@ import pytest
 from namo_cli.params import Params, RealisticParams
 from namo_cli.planning.motion import grasp_candidates
 from namo_cli.platforms.tiers import realistic_params
+from namo_cli.scenes.scene import MovableBox, Rect, Scene
 from namo_cli.sim.diffdrive import RealisticWorld
 from namo_cli.sim.noise import OUProcess, Perception, noise_generators, silenced
-from namo_cli.scenes.scene import MovableBox, Rect, Scene
 
 #: Every noise source off: the realistic tier's parameters with exact sensing and acting.
 QUIET = silenced(RealisticParams())

@@ -110,7 +110,8 @@ def test_a_permanent_load_failure_ends_the_episode_with_its_reason_in_budget(
     budget = 120.0
     rec = episode(dataclasses.replace(QUIET, **failing), budget_s=budget)
     assert not rec.success and math.isnan(rec.total_s)
-    assert rec.failure_reason == "removal_load_failed_and_no_detour"
+    assert rec.failure_reason == "removal_unplanned_no_detour"
+    assert rec.failure_detail == "load_failed"
     (removal,) = rec.removals
     assert [a["result"] for a in removal["attempts"]] == ["failed"] * QUIET.max_load_attempts
     assert rec.execution_s < budget
@@ -124,7 +125,7 @@ def test_the_budget_ends_an_episode_that_cannot_finish() -> None:
 
 def test_bypass_fails_where_no_detour_exists() -> None:
     rec = episode(QUIET, BypassStrategy())
-    assert not rec.success and "no detour" in rec.failure_reason
+    assert not rec.success and rec.failure_reason == "no_detour"
 
 
 def test_same_seed_same_noisy_episode_and_noise_changes_it() -> None:

@@ -198,3 +198,50 @@ def test_scene_with_a_broken_map_reference_fails_cleanly(tmp_path: Path) -> None
     )
     with pytest.raises(SceneError, match=r"nowhere\.yaml not found"):
         load_scene_file(scene)
+
+
+def _negative_origin_map(tmp_path: Path) -> Path:
+    occupied = np.zeros((40, 60), dtype=bool)  # 3 m x 2 m at 0.05 m/px
+    occupied[10, 5] = True  # map frame x -2.0 + 0.25.., y -1.0 + 0.5..
+    save_ros_map(tmp_path / "neg.yaml", occupied, 0.05, (-2.0, -1.0), image_suffix=".png")
+    return tmp_path / "neg.yaml"
+
+
+def test_a_png_map_round_trips(tmp_path: Path) -> None:
+    image = load_ros_map(_negative_origin_map(tmp_path))
+    assert (tmp_path / "neg.png").is_file()
+    assert image.occupied.shape == (40, 60) and np.argwhere(image.occupied).tolist() == [[10, 5]]
+    assert (image.origin_x_m, image.origin_y_m) == (-2.0, -1.0)
+
+
+def test_a_negative_origin_map_is_taken_whole_through_origin_m(tmp_path: Path) -> None:
+    _negative_origin_map(tmp_path)
+    scene_path = tmp_path / "s.yaml"
+    scene_path.write_text(
+        "name: neg\nsize_m: [3.0, 2.0]\norigin_m: [-2.0, -1.0]\nstatic_map: neg.yaml\n"
+        "start_region: [0.3, 1.2, 0.9, 1.8]\ngoal_region: [2.2, 0.2, 2.8, 0.8]\n"
+    )
+    scene = load_scene_file(scene_path)
+    assert scene.origin_m == (-2.0, -1.0)
+    assert scene.static_map is not None
+    assert scene.static_map.extent_m == (0.0, 0.0, 3.0, 2.0)
+    grid = rasterize_scene(scene, 0.025)
+    # The occupied pixel, map frame [-1.75, -1.70] x [-0.5, -0.45], is at scene [0.25, 0.30]
+    # x [0.5, 0.55]: nothing was cropped or moved.
+    world = grid.spec.cells_to_world(np.argwhere(grid.static))
+    np.testing.assert_allclose(world.min(axis=0), [0.2625, 0.5125])
+    np.testing.assert_allclose(world.max(axis=0), [0.2875, 0.5375])
+
+
+def test_a_map_beyond_the_bounds_is_refused_with_the_fix(tmp_path: Path) -> None:
+    _negative_origin_map(tmp_path)
+    scene_path = tmp_path / "s.yaml"
+    scene_path.write_text(
+        "name: neg\nsize_m: [3.0, 2.0]\nstatic_map: neg.yaml\n"
+        "start_region: [0.3, 1.2, 0.9, 1.8]\ngoal_region: [2.2, 0.2, 2.8, 0.8]\n"
+    )
+    with pytest.raises(SceneError) as info:
+        load_scene_file(scene_path)
+    text = str(info.value)
+    assert text.startswith(f"scene file {scene_path}: static_map: the map covers x -2.000..1.000")
+    assert "set origin_m: [-2, -1] and size_m: [3, 2]" in text and "\n" not in text

@@ -12,6 +12,7 @@ path, a detour (extra length) / 0.5 m/s):
 
 from __future__ import annotations
 
+import hashlib
 import math
 from functools import cache
 from typing import Any
@@ -151,3 +152,40 @@ def test_office_example_uses_the_real_map() -> None:
     assert grid.static[grid.spec.world_to_cell(2.95, 7.2)]
     assert not grid.static[grid.spec.world_to_cell(3.0, 4.1)]
     assert math.isinf(props(OFFICE)["boxes"][0]["detour_m"])
+
+
+#: SHA-256 (first 16 hex digits) of each shipped scene's rasterisation at 0.025 m/px:
+#: static grid, every box footprint, start and goal regions. Recorded before the scene
+#: format grew its schema, writer and polygon boxes: loading must not move a single cell.
+RASTER_SHA256_16 = {
+    "train_1": "88875f73349dfa1c",
+    "train_2": "ade29947ea8b47f3",
+    "train_3": "1d2544ffb8264a63",
+    "train_4": "9e42f3bf1a621816",
+    "pybullet_1": "96f920c98581befe",
+    "pybullet_2": "1dc47529d64cb909",
+    "a": "dd079f1be84e3566",
+    "b": "0000ca3505af8c95",
+    "c": "a9031a816e3c700d",
+    "d": "1fdae6c5f184e32e",
+    "e": "0de013018c92ff79",
+    "f": "66579e687734d7b8",
+    "A": "fc557b25dfa48c81",
+    "B": "a3658a6f3e341f3e",
+    "C": "505dc5ea14faa0bf",
+    OFFICE: "51b56ba913496eac",
+}
+
+
+def raster_digest(sc: Scene) -> str:
+    grid = rasterize_scene(sc, RES)
+    digest = hashlib.sha256()
+    for mask in (grid.static, *grid.box_masks, grid.start_region, grid.goal_region):
+        digest.update(np.packbits(mask).tobytes())
+        digest.update(str(mask.shape).encode())
+    return digest.hexdigest()[:16]
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_shipped_scenes_rasterise_bit_identically(name: str) -> None:
+    assert raster_digest(scene(name)) == RASTER_SHA256_16[name]

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pybullet as pb
 import pytest
 
 from namo_cli.params import RobotParams, SimParams
 from namo_cli.scenes.scene import MovableBox, OccupancyImage, Rect, Scene
-from namo_cli.sim.world import World, occupied_rectangles, quiet_stdout
+from namo_cli.sim.world import World, occupied_rectangles
 
 ROBOT = RobotParams()
 SIM = SimParams()
@@ -160,11 +158,3 @@ def test_real_map_cells_become_obstacles() -> None:
         hit = pb.rayTest([0.5, 1.0, 0.2], [1.9, 1.0, 0.2], physicsClientId=world.client)[0]
         assert hit[0] in world.static_ids
         assert hit[3][0] == pytest.approx(1.0, abs=1e-6)
-
-
-def test_quiet_stdout_silences_file_descriptor_one(capfd: pytest.CaptureFixture[str]) -> None:
-    os.write(1, b"before ")
-    with quiet_stdout():
-        os.write(1, b"engine noise ")
-    os.write(1, b"after")
-    assert capfd.readouterr().out == "before after"

@@ -1,0 +1,383 @@
+"""Removal-time model families behind one interface, for an honest comparison (issue 12).
+
+Every family learns ``c`` (the removal time [s], e.g. ``total_s``) from the same inputs:
+``features`` ``(N, len(FEATURE_NAMES))`` float in :data:`~.features.FEATURE_NAMES` order
+(:func:`~.features.feature_matrix`) and ``masks`` ``(N, 3, px, px) bool``
+(:mod:`.masks`); each uses the part it needs (``None`` is accepted for the other).
+
+==================  ====================================================================
+``mean``            the training mean (the paper's D_avg predictor)
+``linear``          ridge regression on the standardised features (alpha by
+                    leave-one-out among ``ridge_alphas``)
+``linear_lengths``  the same on the two planned lengths only (``nav_length_m``,
+                    ``pull_length_m``): time = a + b nav + c pull, the fewest parameters
+``linear_geom``     the same on :data:`~.features.GEOMETRY_FEATURES` only (no motion plan)
+``gbt``             scikit-learn's HistGradientBoostingRegressor on the features
+``gbt_geom``        the same on the geometry features only
+``cnn``             appendix C's CNN as printed (:mod:`.net`, trained by
+                    :func:`~.training.train_cost_net`)
+``cnn_features``    the same CNN with the standardised features joined to its flattened
+                    convolution output, before FC(1)
+==================  ====================================================================
+
+**Determinism**: every ``fit`` runs under :func:`deterministic`: ``torch.manual_seed``
+(inside the training loop), ``torch.use_deterministic_algorithms(True)``, ``threads``
+torch intra-op threads and as many OpenMP/BLAS threads (threadpoolctl), restored after;
+scikit-learn models get ``random_state=seed``. Two fits on the same data give identical
+predictions.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import numpy as np
+import torch
+from torch import nn
+
+from namo_cli.cost.features import FEATURE_NAMES, GEOMETRY_FEATURES
+from namo_cli.cost.net import CostNet
+from namo_cli.cost.training import dihedral, torch_threads, train_cost_net
+from namo_cli.errors import ParamsError
+from namo_cli.params import TrainCostParams
+
+#: The planned path lengths, the two inputs of ``linear_lengths``.
+LENGTH_FEATURES: tuple[str, ...] = ("nav_length_m", "pull_length_m")
+
+
+class RemovalTimeModel(Protocol):
+    """A removal-time model: fit on situations with known times, predict times [s]."""
+
+    name: str
+
+    def fit(
+        self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
+    ) -> RemovalTimeModel:
+        """Learn from ``(N, F)`` features and/or ``(N, 3, px, px)`` masks and ``(N,)`` times [s].
+
+        Returns:
+            ``self``, fitted.
+        """
+        ...
+
+    def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
+        """``(N,)`` predicted removal times [s]."""
+        ...
+
+
+@dataclass(frozen=True)
+class FamilyConfig:
+    """Hyper-parameters of every family (one frozen value, so a comparison is one config).
+
+    Attributes:
+        seed: Seed of every random choice of a fit (initialisation, batching, trees).
+        threads: torch and OpenMP/BLAS threads during a fit and a prediction.
+        ridge_alphas: Ridge penalties tried (leave-one-out picks one), on standardised
+            features.
+        gbt_max_iter: Boosting rounds (no early stopping: it would hold out a seeded split).
+        gbt_learning_rate: Shrinkage of each round.
+        gbt_max_leaf_nodes: Leaves per tree.
+        gbt_min_samples_leaf: Fewest samples in a leaf (small data: 5, not sklearn's 20).
+        gbt_l2: L2 penalty on leaf values.
+        gbt_loss: ``squared_error`` predicts the expected time (what the decision adds),
+            ``absolute_error`` the median.
+        cnn: Training of both CNN families: epochs, lr, batch size, loss, augmentation
+            (``train_cost.*``; ``torch_threads`` is replaced by ``threads``).
+    """
+
+    seed: int = 0
+    threads: int = 1
+    ridge_alphas: tuple[float, ...] = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
+    gbt_max_iter: int = 200
+    gbt_learning_rate: float = 0.05
+    gbt_max_leaf_nodes: int = 15
+    gbt_min_samples_leaf: int = 5
+    gbt_l2: float = 1.0
+    gbt_loss: Literal["squared_error", "absolute_error"] = "squared_error"
+    cnn: TrainCostParams = field(default_factory=TrainCostParams)
+
+
+@contextlib.contextmanager
+def deterministic(threads: int) -> Iterator[None]:
+    """Deterministic torch algorithms and ``threads`` torch and OpenMP/BLAS threads for the
+    block; the previous settings are restored after."""
+    from threadpoolctl import threadpool_limits
+
+    previous = torch.are_deterministic_algorithms_enabled()
+    torch.use_deterministic_algorithms(True)
+    try:
+        with torch_threads(threads), threadpool_limits(limits=threads):
+            yield
+    finally:
+        torch.use_deterministic_algorithms(previous)
+
+
+def _columns(names: tuple[str, ...]) -> np.ndarray:
+    return np.array([FEATURE_NAMES.index(n) for n in names], dtype=int)
+
+
+def _need(x: np.ndarray | None, what: str, model: str) -> np.ndarray:
+    if x is None:
+        raise ValueError(f"{model} needs {what}")
+    return np.asarray(x)
+
+
+class MeanModel:
+    """Always the training mean [s]."""
+
+    def __init__(self, cfg: FamilyConfig, name: str = "mean") -> None:
+        self.name = name
+        self.mean_s = float("nan")
+
+    def fit(
+        self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
+    ) -> MeanModel:
+        self.mean_s = float(np.mean(y_s))
+        return self
+
+    def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
+        n = len(features) if features is not None else len(_need(masks, "inputs", self.name))
+        return np.full(n, self.mean_s)
+
+
+class LinearModel:
+    """Ridge regression on standardised features (NaN imputed by the training median)."""
+
+    def __init__(
+        self, cfg: FamilyConfig, names: tuple[str, ...] = FEATURE_NAMES, name: str = "linear"
+    ) -> None:
+        self.name, self.cfg, self.names = name, cfg, names
+        self._cols = _columns(names)
+        self._model = None
+
+    def fit(
+        self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
+    ) -> LinearModel:
+        from sklearn.impute import SimpleImputer
+        from sklearn.linear_model import RidgeCV
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+
+        x = _need(features, "features", self.name)[:, self._cols]
+        self._model = make_pipeline(
+            SimpleImputer(strategy="median", keep_empty_features=True),
+            StandardScaler(),
+            RidgeCV(alphas=self.cfg.ridge_alphas),
+        )
+        with deterministic(self.cfg.threads):
+            self._model.fit(x, np.asarray(y_s, dtype=float))
+        return self
+
+    def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
+        x = _need(features, "features", self.name)[:, self._cols]
+        with deterministic(self.cfg.threads):
+            return np.asarray(self._model.predict(x), dtype=float)
+
+
+class GbtModel:
+    """scikit-learn's HistGradientBoostingRegressor on the features (NaN handled natively)."""
+
+    def __init__(
+        self, cfg: FamilyConfig, names: tuple[str, ...] = FEATURE_NAMES, name: str = "gbt"
+    ) -> None:
+        self.name, self.cfg, self.names = name, cfg, names
+        self._cols = _columns(names)
+        self._model = None
+
+    def fit(
+        self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
+    ) -> GbtModel:
+        from sklearn.ensemble import HistGradientBoostingRegressor
+
+        c = self.cfg
+        x = _need(features, "features", self.name)[:, self._cols]
+        self._model = HistGradientBoostingRegressor(
+            loss=c.gbt_loss,
+            learning_rate=c.gbt_learning_rate,
+            max_iter=c.gbt_max_iter,
+            max_leaf_nodes=c.gbt_max_leaf_nodes,
+            min_samples_leaf=c.gbt_min_samples_leaf,
+            l2_regularization=c.gbt_l2,
+            early_stopping=False,
+            random_state=c.seed,
+        )
+        with deterministic(c.threads):
+            self._model.fit(x, np.asarray(y_s, dtype=float))
+        return self
+
+    def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
+        x = _need(features, "features", self.name)[:, self._cols]
+        with deterministic(self.cfg.threads):
+            return np.asarray(self._model.predict(x), dtype=float)
+
+
+def _cnn_params(cfg: FamilyConfig) -> TrainCostParams:
+    return dataclasses.replace(cfg.cnn, torch_threads=cfg.threads)
+
+
+class CnnModel:
+    """Appendix C's CNN on the masks, trained by :func:`~.training.train_cost_net`."""
+
+    def __init__(self, cfg: FamilyConfig, name: str = "cnn") -> None:
+        self.name, self.cfg = name, cfg
+        self._trained = None
+
+    def fit(
+        self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
+    ) -> CnnModel:
+        m = _need(masks, "masks", self.name)
+        with deterministic(self.cfg.threads):
+            self._trained = train_cost_net(
+                m, np.asarray(y_s, dtype=float), _cnn_params(self.cfg), self.cfg.seed
+            )
+        return self
+
+    def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
+        with deterministic(self.cfg.threads):
+            return self._trained.predict_s(_need(masks, "masks", self.name))
+
+
+class CostNetWithFeatures(nn.Module):
+    """Appendix C's CNN with ``n_features`` scalars joined to the flattened convolution
+    output, so FC(1) takes ``flat_dim + n_features`` inputs; otherwise the same layers.
+
+    Args:
+        n_features: Number of (standardised) scalar features.
+        mask_px: Side of the input masks [px].
+        in_channels: Number of masks (3).
+    """
+
+    def __init__(self, n_features: int, mask_px: int = 40, in_channels: int = 3) -> None:
+        super().__init__()
+        self.net = CostNet(mask_px=mask_px, in_channels=in_channels)
+        first = self.net.head[0]
+        self.net.head[0] = nn.Linear(self.net.flat_dim + n_features, first.out_features)
+        self.n_features = n_features
+
+    def forward(self, masks: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        """``(N, 3, px, px)`` masks and ``(N, F)`` features -> ``(N,)`` normalised times."""
+        z = torch.flatten(self.net.features(masks), 1)
+        return self.net.head(torch.cat([z, features], dim=1)).squeeze(1)
+
+
+class CnnFeaturesModel:
+    """:class:`CostNetWithFeatures`, trained like :func:`~.training.train_cost_net` (Adam,
+    standardised target, the same loss, batches and augmentation: the features are
+    invariant under the 8 rotations/flips, the masks are transformed)."""
+
+    def __init__(
+        self, cfg: FamilyConfig, names: tuple[str, ...] = FEATURE_NAMES, name: str = "cnn_features"
+    ) -> None:
+        self.name, self.cfg, self.names = name, cfg, names
+        self._cols = _columns(names)
+        self._net: CostNetWithFeatures | None = None
+        self._x_mean = self._x_std = np.zeros(0)
+        self._fill = np.zeros(0)
+        self.target_mean_s = 0.0
+        self.target_std_s = 1.0
+        self.losses: list[float] = []
+
+    def _standardise(self, features: np.ndarray) -> torch.Tensor:
+        x = np.asarray(features, dtype=float)[:, self._cols]
+        x = np.where(np.isnan(x), self._fill, x)
+        return torch.from_numpy(((x - self._x_mean) / self._x_std).astype(np.float32))
+
+    def fit(
+        self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
+    ) -> CnnFeaturesModel:
+        f = _need(features, "features", self.name)[:, self._cols]
+        m = _need(masks, "masks", self.name)
+        cfg = _cnn_params(self.cfg)
+        y_s = np.asarray(y_s, dtype=float)
+        self._fill = np.nan_to_num(np.nanmedian(f, axis=0)) if len(f) else np.zeros(f.shape[1])
+        f = np.where(np.isnan(f), self._fill, f)
+        self._x_mean = f.mean(axis=0)
+        self._x_std = np.where(f.std(axis=0) > 1e-12, f.std(axis=0), 1.0)
+        self.target_mean_s = float(np.mean(y_s))
+        self.target_std_s = float(np.std(y_s)) or 1.0
+        with deterministic(self.cfg.threads):
+            self._net, self.losses = self._train(m, features, y_s, cfg)
+        return self
+
+    def _train(
+        self, masks: np.ndarray, features: np.ndarray, y_s: np.ndarray, cfg: TrainCostParams
+    ) -> tuple[CostNetWithFeatures, list[float]]:
+        seed = self.cfg.seed
+        torch.manual_seed(seed)
+        gen = torch.Generator().manual_seed(seed)
+        x = torch.from_numpy(np.ascontiguousarray(masks, dtype=np.float32))
+        f = self._standardise(features)
+        y = torch.from_numpy(((y_s - self.target_mean_s) / self.target_std_s).astype(np.float32))
+        net = CostNetWithFeatures(
+            len(self._cols), mask_px=masks.shape[-1], in_channels=masks.shape[1]
+        )
+        opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        loss_fn = nn.L1Loss() if cfg.loss == "l1" else nn.MSELoss()
+        n, losses = len(y), []
+        net.train()
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(n, generator=gen)
+            total = 0.0
+            for lo in range(0, n, cfg.batch_size):
+                idx = perm[lo : lo + cfg.batch_size]
+                if len(idx) < 2 and n > 1:
+                    continue  # BatchNorm needs two samples to train on
+                xb = _augment(x[idx], gen) if cfg.augment else x[idx]
+                loss = loss_fn(net(xb, f[idx]), y[idx])
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                total += float(loss.detach()) * len(idx)
+            losses.append(total / n)
+        net.eval()
+        return net, losses
+
+    def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
+        f = self._standardise(_need(features, "features", self.name))
+        x = torch.from_numpy(
+            np.ascontiguousarray(_need(masks, "masks", self.name), dtype=np.float32)
+        )
+        with deterministic(self.cfg.threads), torch.inference_mode():
+            out = self._net(x, f)
+        return out.numpy().astype(float) * self.target_std_s + self.target_mean_s
+
+
+def _augment(batch: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """Each sample under a random one of the 8 rotations/flips (drawn from ``generator``)."""
+    ks = torch.randint(0, 8, (batch.shape[0],), generator=generator)
+    out = torch.empty_like(batch)
+    for k in range(8):
+        idx = (ks == k).nonzero(as_tuple=True)[0]
+        if idx.numel():
+            out[idx] = dihedral(batch[idx], k)
+    return out
+
+
+#: Family name -> factory of an unfitted model (in the comparison table's order).
+FAMILIES: dict[str, Callable[[FamilyConfig], RemovalTimeModel]] = {
+    "mean": lambda cfg: MeanModel(cfg),
+    "linear": lambda cfg: LinearModel(cfg),
+    "linear_lengths": lambda cfg: LinearModel(cfg, LENGTH_FEATURES, "linear_lengths"),
+    "linear_geom": lambda cfg: LinearModel(cfg, GEOMETRY_FEATURES, "linear_geom"),
+    "gbt": lambda cfg: GbtModel(cfg),
+    "gbt_geom": lambda cfg: GbtModel(cfg, GEOMETRY_FEATURES, "gbt_geom"),
+    "cnn": lambda cfg: CnnModel(cfg),
+    "cnn_features": lambda cfg: CnnFeaturesModel(cfg),
+}
+#: Families that train a network (slow: the comparison may run them on fewer sizes).
+NETWORK_FAMILIES: frozenset[str] = frozenset({"cnn", "cnn_features"})
+
+
+def make_model(name: str, cfg: FamilyConfig | None = None) -> RemovalTimeModel:
+    """An unfitted model of family ``name``.
+
+    Raises:
+        ParamsError: Unknown family (the message lists the known ones).
+    """
+    if name not in FAMILIES:
+        raise ParamsError(f"unknown estimator family '{name}'; known: {', '.join(FAMILIES)}")
+    return FAMILIES[name](cfg or FamilyConfig())
