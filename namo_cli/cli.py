@@ -298,7 +298,11 @@ def run_episode(
     ctx: typer.Context,
     scene: Annotated[str, typer.Option("--scene", help="Scene name (e.g. b) or scene file.")],
     strategy: Annotated[
-        str, typer.Option("--strategy", help="bypass | removal | ours | oracle.")
+        str,
+        typer.Option(
+            "--strategy",
+            help="bypass | removal | ours | oracle, or a plug-in package.module:Class.",
+        ),
     ] = "removal",
     seed: Annotated[
         int | None, typer.Option("--seed", help="Seed of the start/goal draw (default: 0).")
@@ -310,6 +314,10 @@ def run_episode(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the record as one JSON object.")
     ] = False,
+    animate: Annotated[
+        bool,
+        typer.Option("--animate", help="Also write the episode as a GIF (and MP4 if possible)."),
+    ] = False,
 ) -> None:
     """Run one episode on one scene with one strategy, and draw it (artifacts/runs/)."""
     from namo_cli.artifacts import json_safe
@@ -318,13 +326,22 @@ def run_episode(
     c = _context(ctx)
     episode_seed = seed if seed is not None else (c.seed if c.seed is not None else 0)
     record = _run_stage(
-        ctx, stage.run, scene=scene, strategy=strategy, seed=episode_seed, gui=gui, tier=tier
+        ctx,
+        stage.run,
+        scene=scene,
+        strategy=strategy,
+        seed=episode_seed,
+        gui=gui,
+        tier=tier,
+        animate=animate,
     )
     if as_json:
         typer.echo(json.dumps(json_safe(record), sort_keys=True))
     else:
         typer.echo(stage.summary_line(record))
         typer.echo(f"picture: {record['picture']}")
+        for path in record.get("animation", []):
+            typer.echo(f"animation: {path}")
 
 
 @app.command("repro")

@@ -59,7 +59,9 @@ class EpisodeRecord:
     Times are seconds: ``execution_s`` simulated, ``planning_s`` wall clock,
     ``total_s`` their sum (NaN when the episode failed). ``trajectory_xy_m`` is the
     robot's true path, ``(N, 2)``, sampled every :data:`TRAJECTORY_PERIOD_S` of simulated
-    time. ``extra`` holds the recovery counts (re-plans, load attempts, slips), the goal
+    time (at ``trajectory_t_s``; ``box_trajectories`` has every box's ``[t, x, y, yaw]``
+    at the same samples, ``paths`` the path being followed from each time on: what an
+    animation needs). ``extra`` holds the recovery counts (re-plans, load attempts, slips), the goal
     error and what only the platform measures (contacts, localisation error).
     """
 
@@ -83,6 +85,9 @@ class EpisodeRecord:
     boxes_initial: dict[str, list[float]] = field(default_factory=dict)
     boxes_final: dict[str, list[float]] = field(default_factory=dict)
     trajectory_xy_m: list[list[float]] = field(default_factory=list)
+    trajectory_t_s: list[float] = field(default_factory=list)
+    box_trajectories: dict[str, list[list[float]]] = field(default_factory=dict)
+    paths: list[dict[str, Any]] = field(default_factory=list)
     wall_s: float = 0.0
     tier: str = "simple"
     extra: dict[str, Any] = field(default_factory=dict)
@@ -103,6 +108,9 @@ class _State:
     trajectory: list[list[float]]
     next_sample_t: float
     done: bool = False
+    times: list[float] = field(default_factory=list)
+    box_tracks: dict[str, list[list[float]]] = field(default_factory=dict)
+    paths: list[dict[str, Any]] = field(default_factory=list)
 
 
 class EpisodeRunner:
@@ -203,7 +211,13 @@ class EpisodeRunner:
     def _sample(self, world: World) -> None:
         if world.time_s + 1e-9 >= self.s.next_sample_t:
             x, y, _ = world.robot.pose()  # type: ignore[union-attr]
+            t = round(world.time_s, 4)
             self.s.trajectory.append([round(x, 4), round(y, 4)])
+            self.s.times.append(t)
+            for name in world.box_ids:
+                bx, by, byaw = world.box_pose(name)
+                track = self.s.box_tracks.setdefault(name, [])
+                track.append([t, round(bx, 4), round(by, 4), round(byaw, 4)])
             self.s.next_sample_t = world.time_s + TRAJECTORY_PERIOD_S
 
     # ------------------------------------------------------------------ the loop
@@ -254,6 +268,10 @@ class EpisodeRunner:
         path_xy[-1] = self.goal
         cells = self.s.path.cells
         sensing = self.params.sensing
+        # The path in force from now on, thinned to every 4th cell (for pictures).
+        self.s.paths.append(
+            {"t_s": round(self.world.time_s, 4), "xy_m": path_xy[::4].round(3).tolist()}
+        )
 
         def monitor(w: World) -> bool:
             self._sample(w)
@@ -446,6 +464,9 @@ class EpisodeRunner:
             float(np.hypot(*np.diff(pts, axis=0).T).sum()) if len(pts) > 1 else 0.0
         )
         record.trajectory_xy_m = s.trajectory
+        record.trajectory_t_s = s.times
+        record.box_trajectories = s.box_tracks
+        record.paths = s.paths
         record.boxes_final = {n: list(world.box_pose(n)) for n in world.box_ids}
         record.wall_s = time.perf_counter() - self.wall0
         x, y, _ = world.robot.pose()  # type: ignore[union-attr]

@@ -41,7 +41,6 @@ from namo_cli.pipeline import code_version, write_meta
 from namo_cli.platforms.tiers import tier_spec
 from namo_cli.progress import progress_bar
 from namo_cli.scenes.registry import expand_scene_sets, resolve_scene
-from namo_cli.strategies import strategy_names
 from namo_cli.tables import failure_counts, failure_notes, summarise, table_markdown
 
 STAGE = "benchmark"
@@ -132,9 +131,8 @@ def run(
     if envs is None:
         envs = ",".join(default_envs)
     workers = workers if workers is not None else (bp.workers or None)
-    strategy_list = parse_list(
-        strategies or ",".join(bp.strategies), "strategies", "strategy", strategy_names()
-    )
+    # Names are checked by building each strategy below (plug-ins included).
+    strategy_list = parse_list(strategies or ",".join(bp.strategies), "strategies", "strategy")
     env_list = expand_scene_sets(parse_list(envs, "envs", "scene"))
     for env in env_list:
         resolve_scene(env)

@@ -29,11 +29,13 @@ def run(
     seed: int = 0,
     gui: bool = False,
     tier: str = "simple",
+    animate: bool = False,
 ) -> dict[str, Any]:
     """Run one episode, write its picture and record; return the record as a dict.
 
-    ``tier``: ``simple`` or ``realistic`` (the realistic tier's files are named
-    ``<scene>_<strategy>-realistic_seed<k>``).
+    ``tier``: a registered tier (the realistic tier's files are named
+    ``<scene>_<strategy>-realistic_seed<k>``). ``animate``: also write the episode as a
+    GIF (and an MP4 where an encoder is installed) beside the picture.
     """
     paths = ArtifactPaths(root)
     the_scene = resolve_scene(scene)
@@ -45,11 +47,32 @@ def run(
     record = run_episode(
         the_scene, the_strategy, seed, params, proposer, gui=gui, tier=tier
     ).to_dict()
-    label = strategy + spec.file_suffix.replace("_", "-")
+    label = the_strategy.name + spec.file_suffix.replace("_", "-")
     picture = paths.run_picture(the_scene.name, label, seed)
     save_episode_picture(picture, the_scene, grid, record)
     write_json(paths.run_record(the_scene.name, label, seed), json_safe(record))
     record["picture"] = str(picture)
+    if animate:
+        from namo_cli.animation import AnimationConfig, animate_episode
+
+        p = spec.effective_params(params)
+        config = AnimationConfig(
+            lidar_rays=p.sensing.lidar_rays,
+            lidar_range_m=p.sensing.lidar_range_m,
+            detection_range_m=p.sensing.detection_range_m,
+            robot_radius_m=p.robot.radius_m,
+        )
+        sizes = {b.name: (b.size_x_m, b.size_y_m) for b in the_scene.boxes}
+        written = animate_episode(
+            record,
+            grid.static,
+            grid.spec,
+            picture.with_suffix(".gif"),
+            10,
+            box_sizes_m=sizes,
+            config=config,
+        )
+        record["animation"] = [str(w) for w in written]
     return record
 
 

@@ -78,3 +78,23 @@ def test_cli_run_bad_input_exits_2(tmp_path: Path, args: list[str], needle: str)
     assert result.exit_code == 2
     assert needle in result.output
     assert not (tmp_path / "runs").exists()
+
+
+def test_run_animate_writes_the_episode_as_frames(tmp_path: Path) -> None:
+    import imageio.v3 as iio
+
+    from namo_cli.animation import AnimationConfig, frame_count
+
+    from namo_cli.params import Params
+
+    rec = stage.run(Params(), tmp_path, scene="e", strategy="bypass", seed=0, animate=True)
+    gif = tmp_path / "runs" / "e_bypass_seed0.gif"
+    assert str(gif) in rec["animation"]
+    frames = iio.imread(gif, index=None)
+    assert len(frames) == frame_count(rec, 10, AnimationConfig()) > 10
+    assert frames.shape[2] <= 640 and frames.shape[3] == 3
+    # The robot moves: the first and last frames differ on the map.
+    assert (frames[0] != frames[-1]).any(axis=2).sum() > 200
+    # The record carries what the animation is drawn from.
+    assert len(rec["trajectory_t_s"]) == len(rec["trajectory_xy_m"])
+    assert set(rec["box_trajectories"]) == {"box1"} and rec["paths"]
