@@ -119,10 +119,38 @@ cost:                         # removal-time estimator input (III-C, appendix C)
   mask_resolution_m: 0.225    # 9 x grid.resolution_m: the window is 9 m, robot, box, stock fit
 
 collect_costs:                # stage collect-costs: real removals in pybullet
-  n: 100                      # the paper: 100 samples
+  n: 1000                     # the paper: 100; more here (removals are cheap); the 100-sample row is on the learning curve
   workers: 2
   tier: simple
-  scenes: [train_1, train_2, train_3, train_4]   # never the evaluation environments
+  scenes:                     # never the evaluation environments; layout families at seed 9 (benchmark sets: seed 0)
+    - train_1
+    - train_2
+    - train_3
+    - train_4
+    - borderline_s9_000
+    - borderline_s9_001
+    - borderline_s9_002
+    - borderline_s9_003
+    - borderline_s9_004
+    - borderline_s9_005
+    - borderline_s9_006
+    - borderline_s9_007
+    - borderline_s9_008
+    - borderline_s9_009
+    - borderline_s9_010
+    - borderline_s9_011
+    - doorways_s9_000
+    - doorways_s9_001
+    - doorways_s9_002
+    - doorways_s9_003
+    - doorways_s9_004
+    - doorways_s9_005
+    - doorways_s9_006
+    - doorways_s9_007
+    - corridor_alcove_s9_000
+    - corridor_alcove_s9_001
+    - corridor_alcove_s9_002
+    - corridor_alcove_s9_003
   procedural_maps: 20         # beyond the paper: procedural layouts too (DESIGN.md)
   box_size_min_m: 0.3
   box_size_max_m: 0.5

@@ -16,12 +16,17 @@ import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from namo_cli.errors import MissingArtifactError
+
+if TYPE_CHECKING:
+    # pandas (and pyarrow under it) costs most of a second to import: it is imported to
+    # read parquet only (a frame to write comes with it), so a command that touches no
+    # table never pays for it.
+    import pandas as pd
 
 
 @dataclass(frozen=True)
@@ -55,6 +60,14 @@ class ArtifactPaths:
         """The removal-time dataset of a tier: one file per tier, so that collecting one
         tier never makes the other's estimator stale."""
         return self.stage_dir("collect-costs") / f"dataset{suffix}.parquet"
+
+    def cost_model(self, suffix: str = "") -> Path:
+        """The default (linear) removal-time estimator, JSON."""
+        return self.stage_dir("train-cost") / f"removal_model{suffix}.json"
+
+    def cost_estimators(self, suffix: str = "") -> Path:
+        """The comparison of estimator families (parquet; ``.md`` and ``.png`` beside it)."""
+        return self.stage_dir("train-cost") / f"estimators{suffix}.parquet"
 
     def cost_net(self, suffix: str = "") -> Path:
         return self.stage_dir("train-cost") / f"cost_net{suffix}.pt"
@@ -132,6 +145,8 @@ def read_parquet(path: Path, stage: str) -> pd.DataFrame:
     """Read a parquet artifact, or raise an error that names the stage that makes it."""
     if not path.exists():
         raise MissingArtifactError(str(path), stage)
+    import pandas as pd
+
     try:
         return pd.read_parquet(path, engine="pyarrow")
     except Exception as exc:  # pyarrow raises several types for a corrupt file

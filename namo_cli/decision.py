@@ -15,8 +15,8 @@ and :func:`choose` takes the smaller. :class:`Detection` is what the robot knows
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, field
+from typing import Any, Literal
 
 import numpy as np
 
@@ -63,6 +63,9 @@ class Decision:
         detour: The detour path, when computed.
         stock: The stock pose, when proposed.
         failure: Why, when the action is ``fail``.
+        parts: The estimates' parts (detour length and time, predicted removal time,
+            remaining length and time, turn time...), recorded with the decision.
+        plan: The removal plan made while deciding, executed as it is when removing.
     """
 
     action: Action
@@ -72,6 +75,8 @@ class Decision:
     detour: GridPath | None = None
     stock: StockProposal | None = None
     failure: Failure | None = None
+    parts: dict[str, float] = field(default_factory=dict)
+    plan: Any = None
 
 
 def bypass_time_s(detour: GridPath | None, speed_mps: float) -> float:
@@ -86,8 +91,15 @@ def removal_time_s(
     stock: StockProposal,
     robot_radius_m: float,
     speed_mps: float,
+    parts: dict[str, float] | None = None,
+    traverse_s: Any = None,
 ) -> float:
     """Eq. (5): predicted removal time + the rest of the way from the drop-off [s].
+
+    ``belief`` is the map the robot will re-plan with (its own clearance, the same the
+    planner keeps after the removal); ``traverse_s`` (path -> [s]) times the rest like a
+    detour when given (turns of a differential drive), else length / speed. ``parts``,
+    when given, receives the terms.
 
     The rest is the shortest path from where the robot stands after unloading
     (:func:`drop_off_xy`) to the goal with the box at its stock pose; when no grid plan
@@ -100,9 +112,19 @@ def removal_time_s(
     placed = KnownBox(box.name, (stock.x_m, stock.y_m, box.pose[2]), box.size_m)
     path = belief.with_box(placed).plan(drop, detection.goal_xy_m)
     rest = math.inf if path is None else path.length_m
+    rest_time = math.inf if path is None or traverse_s is None else traverse_s(path)
     if math.isinf(rest):
         rest = path_after_m(detection.path, box, belief.spec)
-    return predicted_removal_s + rest / speed_mps
+    if math.isinf(rest_time):
+        rest_time = rest / speed_mps
+    if parts is not None:
+        parts.update(
+            predicted_removal_s=predicted_removal_s,
+            rest_length_m=rest,
+            rest_time_s=rest_time,
+            rest_planned=float(path is not None),
+        )
+    return predicted_removal_s + rest_time
 
 
 def drop_off_xy(
@@ -131,8 +153,11 @@ def choose(
     removal_s: float,
     detour: GridPath | None,
     stock: StockProposal | None,
+    parts: dict[str, float] | None = None,
+    plan: Any = None,
 ) -> Decision:
     """The decision of III-C from the two estimates (ties go to bypass: no interaction)."""
+    parts = {} if parts is None else parts
     if math.isinf(bypass_s) and math.isinf(removal_s):
         return Decision(
             "fail",
@@ -140,7 +165,13 @@ def choose(
             bypass_s,
             removal_s,
             failure=Failure.NO_DETOUR_NO_STOCK,
+            parts=parts,
         )
     if removal_s < bypass_s:
-        return Decision("remove", "removal predicted faster", bypass_s, removal_s, detour, stock)
-    return Decision("bypass", "bypass predicted faster", bypass_s, removal_s, detour, stock)
+        return Decision(
+            "remove", "removal predicted faster", bypass_s, removal_s, detour, stock,
+            parts=parts, plan=plan,
+        )
+    return Decision(
+        "bypass", "bypass predicted faster", bypass_s, removal_s, detour, stock, parts=parts
+    )

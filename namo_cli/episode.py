@@ -185,13 +185,24 @@ class EpisodeRunner:
         extra = self.platform.decision_margin_m
         if extra:
             belief = dataclasses.replace(belief, margin_m=belief.margin_m + extra)
+        own, clock, platform = self.s.belief, self.s.clock, self.platform
+
+        def plan_removal(box: KnownBox, stock_xy: tuple[float, float]) -> Any:
+            # On the robot's own map, as the removal will be executed (see _remove).
+            return platform.plan_removal(own, own.boxes[box.name], stock_xy, clock, self.goal)
+
         return StrategyContext(
             belief,
-            self.s.clock,
+            clock,
             self.proposer,
             self.social_cost,
             p.robot.speed_mps,
             p.robot.radius_m,
+            planning_belief=own,
+            traverse_s=lambda path: platform.traverse_s(
+                path.length_m, self.spec.cells_to_world(path.cells)
+            ),
+            plan_removal=plan_removal,
         )
 
     def snapshot(self) -> tuple[Any, _State]:
@@ -324,6 +335,8 @@ class EpisodeRunner:
             if decision.stock is None
             else [decision.stock.x_m, decision.stock.y_m],
         }
+        if decision.parts:
+            entry["estimate_parts"] = dict(decision.parts)
         s.record.decisions.append(entry)
         if decision.action == "fail":
             self._finish(False, decision.failure or Failure.NO_DETOUR_NO_STOCK, decision.reason)
@@ -344,7 +357,10 @@ class EpisodeRunner:
         assert decision.stock is not None
         box = s.belief.boxes[name]
         stock_xy = (decision.stock.x_m, decision.stock.y_m)
-        planned = platform.plan_removal(s.belief, box, stock_xy, s.clock, self.goal)
+        # The plan made while deciding (nothing has moved since), or a new one.
+        planned = decision.plan or platform.plan_removal(
+            s.belief, box, stock_xy, s.clock, self.goal
+        )
         if isinstance(planned, str):
             # Reported, never hidden: the removal cannot be planned; detour instead.
             entry["removal_failure"] = planned

@@ -85,10 +85,15 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
     if name == "oracle":
         return OracleStrategy()  # type: ignore[return-value]
     if name == "ours":
+        suffix = tier_spec(tier).file_suffix
+        paths = ArtifactPaths(root)
+        if params.cost.model == "linear":
+            from namo_cli.cost.linear import load_linear
+
+            return OursStrategy(load_linear(paths.cost_model(suffix)))
         from namo_cli.cost.estimator import load_cost_estimator
 
-        suffix = tier_spec(tier).file_suffix
-        return OursStrategy(load_cost_estimator(ArtifactPaths(root).cost_net(suffix)))
+        return OursStrategy(load_cost_estimator(paths.cost_net(suffix)))
     if name in (plugins := plugin_strategies()):
         return _plugin(plugins[name].load(), name, params, root, tier)
     if is_strategy_reference(name):

@@ -1,7 +1,9 @@
 """The oracle strategy (beyond the paper): try both options, keep the faster.
 
 At each detection the oracle saves the simulation, executes the bypass to the end of
-the episode, restores, executes the removal to the end, and keeps the faster run,
+the episode, restores, executes the removal to the end, and keeps the run that reached
+the goal in less simulated time (planning, wall clock, is left out of the ranking so
+that the bound is reproducible; it is in the kept run's total),
 recursively for later detections (2^k runs for k boxes met). It knows the future no
 strategy can know: its total time is the lower bound the others are measured against
 (regret = total / oracle total). Only the chosen branch's planning is charged.
@@ -23,6 +25,12 @@ if TYPE_CHECKING:
 
 def _total(record: EpisodeRecord) -> float:
     return record.total_s if record.success else math.inf
+
+
+def _rank(record: EpisodeRecord) -> float:
+    # Branches are ranked by simulated time: their planning is wall clock (under 1 % of
+    # the total here), and ranking on it would make the bound depend on machine load.
+    return record.execution_s if record.success else math.inf
 
 
 @dataclass(frozen=True)
@@ -68,7 +76,7 @@ class OracleStrategy:
             runner.apply(detection, option)
             record = self.play(runner)
             totals[option.action] = _total(record)
-            if best is None or _total(record) < _total(best):
+            if best is None or _rank(record) < _rank(best):
                 best = record
         runner.discard(snap)
         assert best is not None

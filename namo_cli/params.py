@@ -293,6 +293,16 @@ class CostParams:
     ~1.8 m beyond it (box footprint included) still fits in the worst direction.
     """
 
+    model: Literal["linear", "cnn"] = _p(
+        "linear",
+        "the removal-time estimator `ours` uses: linear (on the planned approach and pull "
+        "lengths; the default, chosen by cross-validation) | cnn (appendix C as printed)",
+    )
+    target: Literal["execution_s", "total_s"] = _p(
+        "execution_s",
+        "what the estimator learns: execution_s (simulated, reproducible; planning enters "
+        "the decision as measured) | total_s (planning + execution, as the paper)",
+    )
     mask_px: int = _p(40, "side of the three cost masks [px] (40 in appendix C)", ge=8)
     mask_resolution_m: float = _p(
         0.225,
@@ -306,14 +316,28 @@ class CostParams:
 class CollectCostsParams:
     """Stage ``collect-costs``: real removals in pybullet -> the removal-time dataset."""
 
-    n: int = _p(100, "samples in the dataset (the paper: 100); a rerun with more continues", ge=1)
+    n: int = _p(
+        1000,
+        "samples in the dataset (the paper: 100; its row is on the learning curve); a rerun "
+        "with more continues",
+        ge=1,
+    )
     workers: int = _p(2, "parallel worker processes (each its own pybullet client)", ge=1)
     tier: Literal["simple", "realistic"] = _p(
         "simple", "simulation tier of the samples (and of the network train-cost trains)"
     )
     scenes: tuple[str, ...] = _p(
-        ["train_1", "train_2", "train_3", "train_4"],
-        "scenes samples are drawn on (training layouts; never the evaluation ones)",
+        [
+            "train_1",
+            "train_2",
+            "train_3",
+            "train_4",
+            *(f"borderline_s9_{i:03d}" for i in range(12)),
+            *(f"doorways_s9_{i:03d}" for i in range(8)),
+            *(f"corridor_alcove_s9_{i:03d}" for i in range(4)),
+        ],
+        "scenes samples are drawn on (training layouts and layout families at seed 9, whose "
+        "benchmark sets are drawn at seed 0; never the evaluation ones)",
     )
     procedural_maps: int = _p(
         20, "procedural layouts (maps.procedural, own seed stream) added to the scenes", ge=0
@@ -326,6 +350,12 @@ class CollectCostsParams:
         0.1, "a removal succeeds when the box rests this close to its stock pose [m]", gt=0
     )
     max_draws: int = _p(300, "attempts at drawing a usable situation per sample", ge=1)
+    repeats: int = _p(
+        1,
+        "runs of each drawn situation (sample i is situation i // repeats, its noise seeded "
+        "by i): > 1 measures the realistic tier's noise floor",
+        ge=1,
+    )
 
     def __post_init__(self) -> None:
         if self.box_size_min_m > self.box_size_max_m:
@@ -360,6 +390,12 @@ class TrainCostParams:
     )
     cv_folds: int = _p(5, "folds of the cross-validation (0 = none)", ge=0)
     torch_threads: int = _p(1, "torch CPU threads during training", ge=1)
+    network_max_n: int = _p(
+        200,
+        "largest learning-curve size the network families are cross-validated at in the "
+        "estimator comparison (CPU time grows with n; 0 = no limit)",
+        ge=0,
+    )
 
 
 @dataclass(frozen=True)

@@ -18,13 +18,14 @@ Every estimate a strategy computes is planning code and is timed by the episode'
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
-from namo_cli.belief import Belief
+from namo_cli.belief import Belief, KnownBox
 from namo_cli.decision import (
     Decision,
     Detection,
@@ -46,7 +47,23 @@ if TYPE_CHECKING:  # the cost network (torch) loads only when `ours` is built
 
 @dataclass
 class StrategyContext:
-    """What strategies may use: the robot's map, the clock, the proposer, the speed."""
+    """What strategies may use: the robot's map, the clock, the proposer, the speed.
+
+    Attributes:
+        belief: The robot's map, with the platform's decision clearance (what stock
+            poses and detours are planned with).
+        clock: The planning clock: everything a strategy computes is planning.
+        proposer: The stock-region proposer.
+        social_cost: ``(H, W)`` social cost of the static map.
+        speed_mps: Cruise speed [m/s].
+        robot_radius_m: Robot radius [m].
+        planning_belief: The map the robot re-plans with (its own clearance); the rest of
+            the way after a removal is planned on it. ``belief`` when None.
+        traverse_s: The platform's time to follow a path [s] (turns included for a
+            differential drive); length / speed when None.
+        plan_removal: Plans removing a box to a stock pose on the platform, from where
+            the robot is (the plan, or why none exists); timed in ``clock``.
+    """
 
     belief: Belief
     clock: PlanningClock
@@ -54,6 +71,17 @@ class StrategyContext:
     social_cost: np.ndarray
     speed_mps: float
     robot_radius_m: float
+    planning_belief: Belief | None = None
+    traverse_s: Callable[[GridPath], float] | None = None
+    plan_removal: Callable[[KnownBox, tuple[float, float]], Any] | None = None
+
+    def time_along_s(self, path: GridPath | None) -> float:
+        """Time to follow ``path`` [s]: the platform's model, else eq. (4)'s length / speed."""
+        if path is None:
+            return math.inf
+        return self.traverse_s(path) if self.traverse_s is not None else bypass_time_s(
+            path, self.speed_mps
+        )
 
 
 class Strategy(Protocol):
@@ -157,24 +185,45 @@ class OursStrategy:
 
     def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
         detour = plan_detour(detection, ctx)
-        bypass_s = bypass_time_s(detour, ctx.speed_mps)
+        bypass_s = ctx.time_along_s(detour)
+        parts: dict[str, float] = {
+            "detour_length_m": math.inf if detour is None else detour.length_m,
+            "detour_time_s": bypass_s,
+        }
         stock = propose_stock(detection, ctx)
         removal_s = math.inf
+        plan = None
         if stock is not None:
+            stock_xy = (stock.x_m, stock.y_m)
+            if ctx.plan_removal is not None and self.estimator.needs_plan:
+                # The removal is planned now: its lengths are the estimator's inputs, and
+                # a removal that cannot be planned is not an option.
+                plan = ctx.plan_removal(detection.box, stock_xy)
             with ctx.clock.measure("cost_estimation"):
                 box = detection.box
-                predicted = self.estimator.predict_s(
-                    ctx.belief.static,
-                    ctx.belief.spec,
-                    detection.robot_xy_m,
-                    box.pose,
-                    box.size_m,
-                    (stock.x_m, stock.y_m),
-                )
-                removal_s = removal_time_s(
-                    predicted, ctx.belief, detection, stock, ctx.robot_radius_m, ctx.speed_mps
-                )
-        return choose(bypass_s, removal_s, detour, stock)
+                if isinstance(plan, str):
+                    parts["removal_unplanned"] = 1.0
+                else:
+                    predicted = self.estimator.predict_s(
+                        ctx.belief.static,
+                        ctx.belief.spec,
+                        detection.robot_xy_m,
+                        box.pose,
+                        box.size_m,
+                        stock_xy,
+                        plan=plan,
+                    )
+                    removal_s = removal_time_s(
+                        predicted,
+                        ctx.planning_belief or ctx.belief,
+                        detection,
+                        stock,
+                        ctx.robot_radius_m,
+                        ctx.speed_mps,
+                        parts,
+                        ctx.traverse_s,
+                    )
+        return choose(bypass_s, removal_s, detour, stock, parts, plan)
 
 
 def strategy_names() -> tuple[str, ...]:

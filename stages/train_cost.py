@@ -1,8 +1,13 @@
-"""Stage ``train-cost``: the CNN removal-time estimator (paper IV-A.3, appendix C).
+"""Stage ``train-cost``: the removal-time estimator (paper IV-A.3, appendix C).
 
-Reads ``artifacts/costs/dataset.parquet`` (``namo collect-costs``), keeps the successful
-samples of the tier, splits them 80/20 by sample seed, trains appendix C's network and
-writes, under ``artifacts/costs/``:
+Reads ``artifacts/costs/dataset.parquet`` (``namo collect-costs``) and keeps the
+successful samples of the tier. Every estimator family (:mod:`namo_cli.cost.families`:
+the mean, linear models, gradient-boosted trees, the paper's CNN and the CNN with the
+scalar features) is cross-validated on the same folds, with learning curves:
+``estimators.parquet`` / ``.md`` / ``.png``. Then the estimator ``cost.model`` names is
+trained on every sample: ``linear`` (the default, the line through the planned approach
+and pull lengths, :mod:`namo_cli.cost.linear`) writes ``removal_model.json``; ``cnn``
+(appendix C) splits 80/20 by sample seed and writes:
 
 * ``cost_net.pt``: state dict + normalisation, plain tensors and numbers only, so
   ``torch.load(..., weights_only=True)`` loads it;
@@ -22,8 +27,16 @@ from typing import Any
 
 import numpy as np
 
-from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_json
+from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_json, write_text
+from namo_cli.cost.comparison import (
+    ComparisonConfig,
+    compare,
+    markdown_table,
+    plot_learning_curves,
+)
 from namo_cli.cost.dataset import masks_of
+from namo_cli.cost.families import FamilyConfig
+from namo_cli.cost.linear import FEATURES, LinearRemovalTime, cross_validate_linear, fit_linear
 from namo_cli.cost.training import (
     checkpoint,
     cross_validate,
@@ -49,13 +62,18 @@ def output_paths(root: Path, tier: str) -> dict[str, Path]:
     paths, suffix = ArtifactPaths(root), tier_spec(tier).file_suffix
     return {
         "checkpoint": paths.cost_net(suffix),
+        "model": paths.cost_model(suffix),
+        "estimators": paths.cost_estimators(suffix),
         "metrics": paths.cost_metrics(suffix),
         "scatter": paths.cost_scatter(suffix),
     }
 
 
 def _scatter(
-    path: Path, test: tuple[np.ndarray, np.ndarray], cv: tuple[np.ndarray, np.ndarray] | None
+    path: Path,
+    test: tuple[np.ndarray, np.ndarray],
+    cv: tuple[np.ndarray, np.ndarray] | None,
+    title: str = "Removal-time estimator (appendix C CNN)",
 ) -> None:
     import matplotlib
 
@@ -65,7 +83,9 @@ def _scatter(
     fig, ax = plt.subplots(figsize=(5, 5), dpi=110)
     if cv is not None:
         ax.scatter(cv[0], cv[1], s=14, c="0.65", label="cross-validation (out of fold)")
-    ax.scatter(test[0], test[1], s=22, c="tab:blue", label="held-out split")
+    ax.scatter(
+        test[0], test[1], s=22, c="tab:blue", label="held-out split" if cv else "out of fold"
+    )
     values = np.concatenate([test[0], test[1]] + ([cv[0], cv[1]] if cv is not None else []))
     lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
     pad = 0.05 * (hi - lo + 1e-9)
@@ -74,7 +94,7 @@ def _scatter(
     ax.set_ylim(lo - pad, hi + pad)
     ax.set_xlabel("true removal time c [s]")
     ax.set_ylabel("predicted removal time ĉ [s]")
-    ax.set_title("Removal-time estimator (appendix C CNN)")
+    ax.set_title(title)
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     with atomic_path(path) as tmp:
@@ -113,9 +133,120 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
     if len(res) != 1:
         raise NamoInputError(f"{data_path}: rows with different mask resolutions {res}")
     masks = masks_of(ok)
-    times = ok["total_s"].to_numpy(dtype=float)
+    target = params.cost.target
+    times = ok[target].to_numpy(dtype=float)
     index = ok["sample_index"].to_numpy()
+    out = output_paths(root, tier)
+    n_cv = cfg.cv_folds if cfg.cv_folds >= 2 and len(ok) >= cfg.cv_folds else 0
     wall0 = time.perf_counter()
+    if n_cv:
+        _compare_families(ok, masks, params, cfg, n_cv, out, tier)
+    if params.cost.model == "linear":
+        metrics = _train_linear(ok, times, index, params, n_cv, out, tier)
+        metrics["n_failed_left_out"] = int(len(mine) - len(ok))
+        metrics["train_wall_s"] = time.perf_counter() - wall0
+        outputs = [out[k] for k in ("model", "metrics", "scatter")]
+    else:
+        metrics = _train_cnn(masks, times, index, ok, mine, params, cfg, res[0], out, tier)
+        metrics["train_wall_s"] = time.perf_counter() - wall0
+        outputs = [out[k] for k in ("checkpoint", "metrics", "scatter")]
+    if n_cv:
+        outputs.append(out["estimators"])
+    write_meta(
+        ArtifactPaths(root),
+        stage_id(STAGE, tier),
+        params,
+        [data_path],
+        outputs,
+        {k: v for k, v in metrics.items() if k not in ("test_sample_index", "train_cost")},
+    )
+    return metrics
+
+
+def _compare_families(
+    ok: Any, masks: np.ndarray, params: Params, cfg: Any, n_cv: int, out: dict, tier: str
+) -> None:
+    """Every family on the same folds and learning-curve sizes; the table and the curves."""
+    import dataclasses
+
+    families = ("mean", "linear_lengths", "linear", "gbt", "cnn", "cnn_features")
+    ccfg = ComparisonConfig(
+        folds=n_cv,
+        seed=params.seed,
+        target=params.cost.target,
+        network_max_n=cfg.network_max_n or None,
+    )
+    fcfg = FamilyConfig(seed=params.seed, threads=cfg.torch_threads, cnn=dataclasses.replace(cfg))
+    fits = n_cv * len(families) * 8
+    with progress_bar(f"estimators ({tier})", fits) as advance:
+        result = compare(ok, masks, None, families, ccfg, fcfg, on_fit=lambda *_: advance(1))
+    table = result.table
+    write_parquet_table(out["estimators"], table)
+    write_text(
+        out["estimators"].with_suffix(".md"),
+        f"# Removal-time estimators, {tier} tier ({n_cv}-fold, target {params.cost.target})\n\n"
+        + markdown_table(table)
+        + "\n",
+    )
+    plot_learning_curves(
+        table, out["estimators"].with_suffix(".png"), f"Removal-time estimators, {tier} tier"
+    )
+
+
+def write_parquet_table(path: Path, table: Any) -> None:
+    from namo_cli.artifacts import write_parquet
+
+    write_parquet(path, table)
+
+
+def _train_linear(
+    ok: Any, times: np.ndarray, index: np.ndarray, params: Params, n_cv: int, out: dict, tier: str
+) -> dict[str, Any]:
+    """The default estimator: least squares on the planned lengths; its own CV figures."""
+    from namo_cli.cost.comparison import fold_of
+
+    x = ok[list(FEATURES)].to_numpy(dtype=float)
+    coef = fit_linear(x, times)
+    metrics: dict[str, Any] = {
+        "tier": tier,
+        "model": "linear",
+        "target": params.cost.target,
+        "features": list(FEATURES),
+        "coef": [float(c) for c in coef],
+        "n_train": int(len(ok)),
+        "n_test": 0,
+        "mean_time_s": float(times.mean()),
+        "target_ratio": 0.75,
+    }
+    cv_pred = None
+    if n_cv:
+        cv_pred, cv = cross_validate_linear(x, times, fold_of(index, n_cv, params.seed))
+        metrics["cross_validation"] = cv
+        metrics.update(d_abs=cv["d_abs"], d_avg=cv["d_avg"], ratio_d_abs_d_avg=cv["ratio"])
+    LinearRemovalTime(tuple(float(c) for c in coef), params.cost.target).save(
+        out["model"], {"tier": tier, "n_train": int(len(ok))}
+    )
+    write_json(out["metrics"], metrics)
+    shown = (times, cv_pred) if cv_pred is not None else (times, x @ coef[1:] + coef[0])
+    _scatter(out["scatter"], shown, None, "Removal-time estimator (linear, out of fold)")
+    return metrics
+
+
+def _train_cnn(
+    masks: np.ndarray,
+    times: np.ndarray,
+    index: np.ndarray,
+    ok: Any,
+    mine: Any,
+    params: Params,
+    cfg: Any,
+    resolution_m: float,
+    out: dict,
+    tier: str,
+) -> dict[str, Any]:
+    """Appendix C's network: 80/20 split by seed, k-fold cross-validation."""
+    import dataclasses
+
     with torch_threads(cfg.torch_threads):
         train, test = split_by_seed(index, cfg.test_fraction, params.seed)
         n_cv = cfg.cv_folds if cfg.cv_folds >= 2 and len(ok) >= cfg.cv_folds else 0
@@ -134,8 +265,7 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
                     params.seed,
                     on_fold=lambda f: advance(1),
                 )
-    out = output_paths(root, tier)
-    save_checkpoint(out["checkpoint"], checkpoint(trained, res[0], tier, len(train)))
+    save_checkpoint(out["checkpoint"], checkpoint(trained, resolution_m, tier, len(train)))
     test_pred = held.pop("predicted_s")
     metrics: dict[str, Any] = {
         "tier": tier,
@@ -153,20 +283,12 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
         "test_sample_index": [int(i) for i in index[test]],
         "epochs": cfg.epochs,
         "final_train_loss": trained.losses[-1],
-        "train_wall_s": time.perf_counter() - wall0,
         "train_cost": dataclasses.asdict(cfg),
     }
     if cv is not None:
         cv_pred = cv.pop("predicted_s")
         metrics["cross_validation"] = cv
+    metrics["model"] = "cnn"
     write_json(out["metrics"], metrics)
     _scatter(out["scatter"], (times[test], test_pred), (times, cv_pred) if cv is not None else None)
-    write_meta(
-        ArtifactPaths(root),
-        stage_id(STAGE, tier),
-        params,
-        [data_path],
-        list(out.values()),
-        {k: v for k, v in metrics.items() if k not in ("test_sample_index", "train_cost")},
-    )
     return metrics

@@ -21,7 +21,7 @@ from namo_cli.params import Params
 
 #: Columns of ``dataset.parquet``, in order (grouped: who, where, what happened, masks).
 COLUMNS: tuple[str, ...] = (
-    *("tier", "seed", "sample_index", "scene", "params_hash", "proposer"),
+    *("tier", "seed", "sample_index", "situation_index", "scene", "params_hash", "proposer"),
     *("start_x_m", "start_y_m", "goal_x_m", "goal_y_m"),
     *("robot_x_m", "robot_y_m", "robot_yaw_rad"),
     *("box_x_m", "box_y_m", "box_yaw_rad", "box_size_x_m", "box_size_y_m"),
@@ -49,6 +49,7 @@ def empty_row(params: Params, index: int, phash: str, proposer: str) -> dict[str
         tier=params.collect_costs.tier,
         seed=params.seed,
         sample_index=index,
+        situation_index=index,
         scene="",
         params_hash=phash,
         proposer=proposer,
@@ -78,7 +79,7 @@ def dataset_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
     frame = pd.DataFrame.from_records(rows, columns=list(COLUMNS))
     frame = frame.drop_duplicates(subset=["tier", "sample_index"], keep="first")
     frame = frame.sort_values(["tier", "sample_index"], kind="stable").reset_index(drop=True)
-    ints = ["seed", "sample_index", "draws", "mask_px"]
+    ints = ["seed", "sample_index", "situation_index", "draws", "mask_px"]
     frame[ints] = frame[ints].astype("int64")
     frame["success"] = frame["success"].astype(bool)
     return frame

@@ -34,9 +34,14 @@ from namo_cli.geometry.grid import GridSpec
 
 
 class CostEstimator(Protocol):
-    """Predicts the removal time of a box to a stock pose, before anything is planned."""
+    """Predicts the removal time of a box to a stock pose, before anything is executed.
+
+    ``needs_plan``: the estimator reads the planned removal (``plan``: its approach and
+    pull), so the decision plans the removal first; otherwise ``plan`` is None.
+    """
 
     name: str
+    needs_plan: bool
 
     def predict_s(
         self,
@@ -46,6 +51,7 @@ class CostEstimator(Protocol):
         box_pose: tuple[float, float, float],
         box_size_m: tuple[float, float],
         stock_xy_m: tuple[float, float],
+        plan: Any = None,
     ) -> float:
         """Predicted removal time [s].
 
@@ -66,6 +72,7 @@ class MeanTimeEstimator:
 
     mean_s: float
     name: str = "mean"
+    needs_plan: bool = False
 
     def predict_s(
         self,
@@ -75,6 +82,7 @@ class MeanTimeEstimator:
         box_pose: tuple[float, float, float],
         box_size_m: tuple[float, float],
         stock_xy_m: tuple[float, float],
+        plan: Any = None,
     ) -> float:
         return float(self.mean_s)
 
@@ -92,6 +100,7 @@ class CnnCostEstimator:
     """
 
     name = "cnn"
+    needs_plan = False
 
     def __init__(
         self,
@@ -159,6 +168,7 @@ class CnnCostEstimator:
         box_pose: tuple[float, float, float],
         box_size_m: tuple[float, float],
         stock_xy_m: tuple[float, float],
+        plan: Any = None,
     ) -> float:
         m = self.masks(static, spec, robot_xy_m, box_pose, box_size_m, stock_xy_m)
         buf = self._buffer.numpy()

@@ -293,7 +293,8 @@ class SampleRunner:
     def draw(self, index: int) -> _Situation | None:
         """Draw the situation of sample ``index`` (steps 1-4 of the module docstring)."""
         p = self.params
-        rng = sample_rng(p.seed, index)
+        # Repeats of one situation share its draw; each run's noise is seeded by its index.
+        rng = sample_rng(p.seed, index // p.collect_costs.repeats)
         proposer = self._proposer_for(rng)
         draws = 0
         for _ in range(p.collect_costs.max_draws):
@@ -324,6 +325,7 @@ class SampleRunner:
         wall0 = time.perf_counter()
         p = self.params
         row = empty_row(p, index, self.hash, self.proposer.name)
+        row["situation_index"] = index // p.collect_costs.repeats
         sit = self.draw(index)
         if sit is None:
             row.update(failure_reason="no_situation", wall_s=time.perf_counter() - wall0)

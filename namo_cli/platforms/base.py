@@ -91,6 +91,11 @@ class Platform(Protocol):
         ``stuck``, ``budget``)."""
         ...
 
+    def traverse_s(self, length_m: float, path_xy: np.ndarray) -> float:
+        """Predicted time to follow a path of ``length_m`` through ``(N, 2)`` points [m]
+        from where the robot is [s]."""
+        ...
+
     def visible_area(self, belief: Belief, name: str, last_scan: LidarScan) -> np.ndarray:
         """``(H, W) bool`` free space seen at the detection of box ``name``."""
         ...

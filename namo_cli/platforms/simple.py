@@ -80,6 +80,10 @@ class SimplePlatform:
         )
         return "reached" if result.reached else result.reason
 
+    def traverse_s(self, length_m: float, path_xy: np.ndarray) -> float:
+        """Eq. (4): length / cruise speed (a holonomic base needs no turns)."""
+        return length_m / self.params.robot.speed_mps
+
     def visible_area(self, belief: Belief, name: str, last_scan: LidarScan) -> np.ndarray:
         # The rays are read from where the robot stands now, after braking to rest.
         x, y, _ = self.pose()

@@ -111,9 +111,26 @@ def test_bad_checkpoint_names_the_file_and_the_stage(tmp_path: Path, kind: str) 
 
         torch.save({"evil": Payload()}, ckpt)
     before = files_under(tmp_path)
-    result = invoke(tmp_path, "run", "--scene", "e", "--strategy", "ours")
+    result = invoke(
+        tmp_path, "--set", "cost.model=cnn", "run", "--scene", "e", "--strategy", "ours"
+    )
     assert result.exit_code == 2, result.output
     one_error_line(result.output, "cost_net.pt is unreadable")
     assert "run `namo train-cost`" in result.output
     assert "code ran" not in result.output
+    assert files_under(tmp_path) == before
+
+
+@pytest.mark.parametrize(
+    "content", ["{not json", '{"format": "namo-linear-removal-time-1", "coef": [1]}']
+)
+def test_bad_linear_model_names_the_file_and_the_stage(tmp_path: Path, content: str) -> None:
+    model = tmp_path / "costs" / "removal_model.json"
+    model.parent.mkdir(parents=True)
+    model.write_text(content)
+    before = files_under(tmp_path)
+    result = invoke(tmp_path, "run", "--scene", "e", "--strategy", "ours")
+    assert result.exit_code == 2, result.output
+    one_error_line(result.output, "removal_model.json is unreadable")
+    assert "run `namo train-cost`" in result.output
     assert files_under(tmp_path) == before

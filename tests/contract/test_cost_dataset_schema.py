@@ -24,6 +24,7 @@ NO_UNIT = {
     "tier",
     "seed",
     "sample_index",
+    "situation_index",
     "scene",
     "params_hash",
     "proposer",
