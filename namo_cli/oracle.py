@@ -71,11 +71,13 @@ class OracleStrategy:
         snap = runner.snapshot()
         best: EpisodeRecord | None = None
         totals: dict[str, float] = {}
+        executions: dict[str, float] = {}
         for option in options:
             runner.restore(snap)
             runner.apply(detection, option)
             record = self.play(runner)
             totals[option.action] = _total(record)
+            executions[option.action] = _rank(record)
             if best is None or _rank(record) < _rank(best):
                 best = record
         runner.discard(snap)
@@ -83,4 +85,5 @@ class OracleStrategy:
         entry = best.decisions[index]
         entry["reason"] = "oracle: faster in simulation"
         entry["oracle_totals_s"] = totals
+        entry["oracle_execution_s"] = executions
         return best

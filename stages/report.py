@@ -20,6 +20,12 @@ import pandas as pd
 
 from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_text
 from namo_cli.experiments.benchmark import record_from_row
+from namo_cli.experiments.estimates import (
+    errors_markdown,
+    estimate_errors,
+    estimate_pairs,
+    plot_estimates,
+)
 from namo_cli.figures import save_strategy_panels, save_total_time_bars
 from namo_cli.params import Params
 from namo_cli.pipeline import write_meta
@@ -152,6 +158,22 @@ def run(params: Params, root: Path) -> dict[str, Any]:
         save_total_time_bars(bars, summary, tier)
         figures.append(bars.name)
         lines += [f"![total time per environment and strategy]({bars.name})", ""]
+
+    pairs = estimate_pairs(episodes)
+    lines += [
+        "## The decision's estimates against what happened (beyond the paper)",
+        "",
+        "At the first detection, `ours` predicts the time to goal by each option; the oracle "
+        "plays both from the same detection on the same draw. MAE of each option's estimate, "
+        "simulated time (target: <= 10 % of the realised time).",
+        "",
+        errors_markdown(estimate_errors(pairs)).strip(),
+        "",
+    ]
+    if len(pairs):
+        plot_estimates(pairs, out / "estimates.png")
+        figures.append("estimates.png")
+        lines += ["![predicted vs realised time to goal](estimates.png)", ""]
 
     f_rows = episodes[(episodes["scene"] == "f") & (episodes["tier"] == "simple")]
     if len(f_rows):
