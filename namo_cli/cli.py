@@ -266,6 +266,14 @@ def benchmark(
     address: Annotated[
         str | None, typer.Option("--address", help="Ray cluster address (with --executor ray).")
     ] = None,
+    name: Annotated[
+        str | None,
+        typer.Option(
+            "--name",
+            help="A named benchmark (e.g. --envs borderline --name borderline): its own "
+            "table under artifacts/benchmark/<name>/, apart from Tables II and III.",
+        ),
+    ] = None,
 ) -> None:
     """Run the strategies on the evaluation scenes, resumably (Tables II and III)."""
     from stages import benchmark as stage
@@ -281,6 +289,7 @@ def benchmark(
             workers=workers,
             executor=executor,
             address=address,
+            name=name,
         )
     )
 

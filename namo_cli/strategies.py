@@ -31,6 +31,7 @@ from namo_cli.decision import (
     Detection,
     bypass_time_s,
     choose,
+    drop_off_xy,
     removal_time_s,
 )
 from namo_cli.failures import Failure
@@ -39,6 +40,7 @@ from namo_cli.geometry.pathmap import dilated_path
 from namo_cli.removal.types import PULL_CLEARANCE_M
 from namo_cli.stock.proposers import StockProposal, StockProposer
 from namo_cli.stock.situation import StockSituation
+from namo_cli.stock.way_open import WayOpenTest
 from namo_cli.timing import PlanningClock
 
 if TYPE_CHECKING:  # the cost network (torch) loads only when `ours` is built
@@ -79,8 +81,10 @@ class StrategyContext:
         """Time to follow ``path`` [s]: the platform's model, else eq. (4)'s length / speed."""
         if path is None:
             return math.inf
-        return self.traverse_s(path) if self.traverse_s is not None else bypass_time_s(
-            path, self.speed_mps
+        return (
+            self.traverse_s(path)
+            if self.traverse_s is not None
+            else bypass_time_s(path, self.speed_mps)
         )
 
 
@@ -101,11 +105,22 @@ def plan_detour(detection: Detection, ctx: StrategyContext) -> GridPath | None:
         return ctx.belief.plan(detection.robot_xy_m, detection.goal_xy_m, boxes=avoid)
 
 
+def way_open_test(detection: Detection, ctx: StrategyContext) -> WayOpenTest:
+    """Stock centre [m] -> with the box put down there, the planner (the belief's grid and
+    clearance) still finds a path from the drop-off to the goal."""
+
+    def drop_off(xy: tuple[float, float]) -> tuple[float, float]:
+        return drop_off_xy(detection, StockProposal(xy[0], xy[1], 0.0, 0.0, 0), ctx.robot_radius_m)
+
+    return WayOpenTest(ctx.belief, detection.box, detection.goal_xy_m, drop_off)
+
+
 def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal | None:
-    """The configured proposer's stock pose for the detected box (timed)."""
+    """The configured proposer's stock pose for the detected box (timed): the best one that
+    keeps the way open (:func:`way_open_test`)."""
     with ctx.clock.measure("stock_proposal"):
         situation = stock_situation(detection, ctx)
-        return ctx.proposer.propose(situation)
+        return ctx.proposer.propose(situation, way_open_test(detection, ctx))
 
 
 def stock_situation(detection: Detection, ctx: StrategyContext) -> StockSituation:

@@ -79,8 +79,14 @@ def artifact_inputs(params: Params, root: Path, tier: str) -> list[Path]:
     return found
 
 
-def _part_path(paths: ArtifactPaths, task: EpisodeTask) -> Path:
-    return paths.stage_dir(STAGE) / "parts" / f"{task.key}.json"
+def _out_dir(paths: ArtifactPaths, name: str | None) -> Path:
+    """``artifacts/benchmark/`` (Tables II and III), or ``artifacts/benchmark/<name>/`` for
+    a named benchmark set, which never mixes its episodes into the paper's tables."""
+    return paths.stage_dir(STAGE) if name is None else paths.stage_dir(STAGE) / name
+
+
+def _part_path(paths: ArtifactPaths, task: EpisodeTask, name: str | None = None) -> Path:
+    return _out_dir(paths, name) / "parts" / f"{task.key}.json"
 
 
 def _load_part(path: Path, phash: str) -> dict[str, Any] | None:
@@ -101,6 +107,7 @@ def run(
     workers: int | None = None,
     executor: str = "local",
     address: str | None = None,
+    name: str | None = None,
 ) -> dict[str, Any]:
     """Run the benchmark (resuming), then write episodes.parquet and the table.
 
@@ -116,6 +123,9 @@ def run(
             (0 there: the CPU count).
         executor: ``local`` or ``ray``.
         address: Ray cluster address (``ray`` only; a local instance when None).
+        name: A named benchmark (e.g. ``borderline`` with ``--envs borderline``): its
+            episodes and one table over the whole set go under
+            ``artifacts/benchmark/<name>/``, apart from Tables II and III.
 
     Returns:
         Summary: episodes run and reused, the table path, per-strategy success.
@@ -138,15 +148,15 @@ def run(
         resolve_scene(env)
     # Fail fast on a missing artifact (a cost network, a policy) before any episode runs.
     make_proposer(params, root)
-    for name in strategy_list:
-        make_strategy(name, params, root, tier)
+    for strategy_name in strategy_list:
+        make_strategy(strategy_name, params, root, tier)
 
     paths = ArtifactPaths(root)
     phash = params_hash(params)
     tasks = episode_tasks(tier, env_list, strategy_list, n)
     rows: dict[EpisodeTask, dict[str, Any]] = {}
     for task in tasks:
-        part = _part_path(paths, task)
+        part = _part_path(paths, task, name)
         if part.exists() and (row := _load_part(part, phash)) is not None:
             rows[task] = row
     todo = [t for t in tasks if t not in rows]
@@ -154,7 +164,7 @@ def run(
 
     def keep(task: EpisodeTask, row: dict[str, Any]) -> None:
         rows[task] = row
-        write_json(_part_path(paths, task), {"params_hash": phash, "row": row})
+        write_json(_part_path(paths, task, name), {"params_hash": phash, "row": row})
 
     with progress_bar(f"benchmark ({tier})", total=len(tasks)) as advance:
         advance(reused)
@@ -187,6 +197,8 @@ def run(
                 name=STAGE,
             )
 
+    if name is not None:
+        return write_set_outputs(params, root, tier, name, sorted(rows.items()), len(todo), reused)
     return write_outputs(params, root, tier, sorted(rows.items()), len(todo), reused)
 
 
@@ -236,6 +248,48 @@ def write_outputs(
         inputs=[p for p in artifact_inputs(params, root, tier) if p.exists()],
         outputs=[episodes_path, table_path],
         summary=result,
+    )
+    return result
+
+
+def write_set_outputs(
+    params: Params,
+    root: Path,
+    tier: str,
+    name: str,
+    items: list[tuple[EpisodeTask, dict[str, Any]]],
+    ran: int,
+    reused: int,
+) -> dict[str, Any]:
+    """A named set's episodes and its one table: every strategy over the whole set (each
+    scene's draws paired with the oracle's on the same scene and seed)."""
+    out_dir = _out_dir(ArtifactPaths(root), name)
+    frame = pd.DataFrame([row for _task, row in items])
+    episodes_path = out_dir / "episodes.parquet"
+    write_parquet(episodes_path, frame)
+    # One row per strategy over the set: a draw is (scene, seed), so fold both into seed.
+    codes = {s: k for k, s in enumerate(sorted(frame["scene"].unique()))}
+    pooled = frame.assign(seed=frame["scene"].map(codes) * 100_000 + frame["seed"], scene=name)
+    summary = summarise(pooled)
+    title = f"Benchmark set {name}: {len(codes)} scenes, {tier} tier"
+    text = table_markdown(summary, tier, title, "none")
+    text += failure_counts(frame)
+    table_path = out_dir / f"{name}.md"
+    write_text(table_path, text)
+    write_parquet(out_dir / "summary.parquet", summary)
+    result = {
+        "tier": tier,
+        "set": name,
+        "scenes": len(codes),
+        "episodes": len(items),
+        "ran": ran,
+        "reused": reused,
+        "table": str(table_path),
+        "success_rate": {s: float(g["success"].mean()) for s, g in frame.groupby("strategy")},
+    }
+    write_json(
+        out_dir / "meta.json",
+        {"code_version": code_version(), "params": params.to_dict(), "summary": result},
     )
     return result
 

@@ -7,16 +7,23 @@ A proposer maps a :class:`StockSituation` to a stock pose for the box centre, or
   to the box; with social cost, the one minimising distance + weight x social cost. The
   paper's performance upper bound (IV-A.2), kept honest: vectorised, not a loop.
 * ``sampling``: ``k`` random poses in the window, the best valid one by the same score.
+
+Every proposer takes an optional acceptance test (:mod:`namo_cli.stock.way_open`): with
+it, the proposal is the best-scoring pose the test accepts (the way to the goal stays
+open with the box put down there), found with at most ``accept_budget.max_checks`` calls
+of the test; without it (``accept=None``), exactly the pose it returned before the test
+existed, bit for bit (Table I and the benchmarks do not move).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
 from namo_cli.stock.situation import StockSituation
+from namo_cli.stock.way_open import Acceptance, AcceptBudget, first_accepted
 
 
 @dataclass(frozen=True)
@@ -28,6 +35,9 @@ class StockProposal:
         move_m: Distance from the box's initial centre [m] (AMD's summand).
         social_cost: Social cost at the stock pose, in [0, 1] (ASC's summand).
         steps: Policy steps taken (RL) or candidates examined (search, sampling).
+        checks: Calls of the acceptance test made for this proposal (0 without one).
+        fallback: The RL policy's pose was rejected by the acceptance test and this is
+            the search proposer's answer instead.
     """
 
     x_m: float
@@ -35,6 +45,8 @@ class StockProposal:
     move_m: float
     social_cost: float
     steps: int
+    checks: int = 0
+    fallback: bool = False
 
 
 class StockProposer(Protocol):
@@ -42,15 +54,35 @@ class StockProposer(Protocol):
 
     name: str
 
-    def propose(self, situation: StockSituation) -> StockProposal | None:
-        """The stock pose for this situation, or ``None``."""
+    def propose(
+        self, situation: StockSituation, accept: Acceptance | None = None
+    ) -> StockProposal | None:
+        """The stock pose for this situation (one ``accept`` accepts, when given), or
+        ``None``."""
         ...
 
 
-def _proposal(situation: StockSituation, row: int, col: int, steps: int) -> StockProposal:
+def _proposal(
+    situation: StockSituation, row: int, col: int, steps: int, checks: int = 0
+) -> StockProposal:
     x, y = situation.spec.cell_to_world(row, col)
     move = float(np.hypot(x - situation.box_pose[0], y - situation.box_pose[1]))
-    return StockProposal(x, y, move, float(situation.social_cost[row, col]), steps)
+    return StockProposal(x, y, move, float(situation.social_cost[row, col]), steps, checks)
+
+
+def _best(
+    situation: StockSituation,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    social_weight_m: float,
+    accept: Acceptance | None,
+    budget: AcceptBudget,
+) -> tuple[int | None, int]:
+    """Index of the best candidate (accepted, when a test is given) and the checks made."""
+    scores = _score(situation, rows, cols, social_weight_m)
+    if accept is None:
+        return int(np.argmin(scores)), 0
+    return first_accepted(situation.spec, rows, cols, scores, accept, budget)
 
 
 def _score(
@@ -72,21 +104,29 @@ class SearchProposer:
         window_px: Side of the searched window [px].
         social_weight_m: Metres of displacement one unit of social cost is worth; 0
             disables the social cost (``w/o scost``).
+        accept_budget: Checks of an acceptance test per proposal, and the skip distance.
     """
 
     window_px: int = 120
     social_weight_m: float = 0.0
+    accept_budget: AcceptBudget = field(default_factory=AcceptBudget)
 
     @property
     def name(self) -> str:
         return "search_scost" if self.social_weight_m > 0 else "search_noscost"
 
-    def propose(self, situation: StockSituation) -> StockProposal | None:
+    def propose(
+        self, situation: StockSituation, accept: Acceptance | None = None
+    ) -> StockProposal | None:
         rows, cols = situation.valid_centres(self.window_px)
         if rows.size == 0:
             return None
-        best = int(np.argmin(_score(situation, rows, cols, self.social_weight_m)))
-        return _proposal(situation, int(rows[best]), int(cols[best]), int(rows.size))
+        best, checks = _best(
+            situation, rows, cols, self.social_weight_m, accept, self.accept_budget
+        )
+        if best is None:
+            return None
+        return _proposal(situation, int(rows[best]), int(cols[best]), int(rows.size), checks)
 
 
 @dataclass(frozen=True)
@@ -98,12 +138,15 @@ class SamplingProposer:
         window_px: Side of the sampled window [px].
         social_weight_m: As for :class:`SearchProposer`.
         seed: Seed of the proposer's own generator (one stream per proposer).
+        accept_budget: As for :class:`SearchProposer`, over the valid samples (the
+            draws are the same with or without a test).
     """
 
     n_samples: int = 50
     window_px: int = 120
     social_weight_m: float = 0.0
     seed: int = 0
+    accept_budget: AcceptBudget = field(default_factory=AcceptBudget)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_rng", np.random.default_rng(self.seed))
@@ -112,7 +155,9 @@ class SamplingProposer:
     def name(self) -> str:
         return "sampling_scost" if self.social_weight_m > 0 else "sampling_noscost"
 
-    def propose(self, situation: StockSituation) -> StockProposal | None:
+    def propose(
+        self, situation: StockSituation, accept: Acceptance | None = None
+    ) -> StockProposal | None:
         rng: np.random.Generator = self._rng  # type: ignore[attr-defined]
         br, bc = situation.box_cell
         half = self.window_px // 2
@@ -128,5 +173,9 @@ class SamplingProposer:
         if not valid.any():
             return None
         rows, cols = rows[valid], cols[valid]
-        best = int(np.argmin(_score(situation, rows, cols, self.social_weight_m)))
-        return _proposal(situation, int(rows[best]), int(cols[best]), self.n_samples)
+        best, checks = _best(
+            situation, rows, cols, self.social_weight_m, accept, self.accept_budget
+        )
+        if best is None:
+            return None
+        return _proposal(situation, int(rows[best]), int(cols[best]), self.n_samples, checks)

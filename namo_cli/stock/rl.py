@@ -11,6 +11,13 @@ picks a refused move, a ``ppo`` one (the paper's) may, and then stays where it i
 A policy file is SB3's zip with one more entry, ``namo_policy.json`` (the configuration).
 Loading reads only that JSON and the ``policy.pth`` tensors
 (``torch.load(weights_only=True)``): no pickled code runs, unlike ``PPO.load``.
+
+With an acceptance test (:mod:`namo_cli.stock.way_open`), the policy's final pose is
+tested once; when it is rejected, the proposal is the search proposer's answer under the
+same test (:attr:`RLProposer.fallback`, with the checks left of its budget: at most
+``max_checks`` in all), marked ``fallback=True`` so that records can count how often the
+policy's pose closed the way. A rollout that reaches no valid pose
+still gives ``None`` (the test never turns a missing pose into one).
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +36,9 @@ import torch
 from namo_cli.errors import MissingArtifactError
 from namo_cli.stock.env import MOVES, LocalSituation
 from namo_cli.stock.policy import ActorNetwork, actor_network
-from namo_cli.stock.proposers import StockProposal
+from namo_cli.stock.proposers import SearchProposer, StockProposal
 from namo_cli.stock.situation import StockSituation
+from namo_cli.stock.way_open import Acceptance
 
 #: Name of the configuration entry added to SB3's policy zip.
 POLICY_JSON = "namo_policy.json"
@@ -125,17 +133,24 @@ class RLProposer:
         skip_unreachable: Return ``None`` at once when an exact breadth-first search
             (0.04 ms) shows no valid pose within N moves: the rollout could not reach
             one, so the outcome is the same, N forward passes (~0.25 ms each) sooner.
+        fallback: The proposer asked, under the same acceptance test, when the test
+            rejects the policy's pose (its window and social weight should match the
+            ``search`` baseline's: ``stock.search_window_px``, ``stock.social_weight_m``
+            when the policy is ``w scost``).
     """
 
     actor: ActorNetwork
     info: PolicyInfo
     skip_unreachable: bool = True
+    fallback: SearchProposer = field(default_factory=SearchProposer)
 
     @property
     def name(self) -> str:
         return "rl_scost" if self.info.social else "rl_noscost"
 
-    def propose(self, situation: StockSituation) -> StockProposal | None:
+    def propose(
+        self, situation: StockSituation, accept: Acceptance | None = None
+    ) -> StockProposal | None:
         local = LocalSituation.from_situation(
             situation, self.info.step_px, self.info.max_steps, self.info.window_px
         )
@@ -146,8 +161,22 @@ class RLProposer:
             return None
         row, col = local.cell(*offset)
         x, y = situation.spec.cell_to_world(row, col)
+        if accept is not None and not accept((x, y)):
+            # The policy's pose used one check of the budget: the search gets the rest.
+            budget = self.fallback.accept_budget
+            if budget.max_checks <= 1:
+                return None
+            search = replace(
+                self.fallback, accept_budget=replace(budget, max_checks=budget.max_checks - 1)
+            )
+            other = search.propose(situation, accept)
+            if other is None:
+                return None
+            return replace(other, steps=steps, checks=1 + other.checks, fallback=True)
         move = float(np.hypot(x - situation.box_pose[0], y - situation.box_pose[1]))
-        return StockProposal(x, y, move, float(situation.social_cost[row, col]), steps)
+        return StockProposal(
+            x, y, move, float(situation.social_cost[row, col]), steps, 0 if accept is None else 1
+        )
 
 
 def _read_policy(path: Path) -> tuple[PolicyInfo, dict[str, Any]]:
@@ -164,8 +193,13 @@ def _read_policy(path: Path) -> tuple[PolicyInfo, dict[str, Any]]:
     return info, weights
 
 
-def load_rl_proposer(path: Path) -> RLProposer:
+def load_rl_proposer(path: Path, fallback: SearchProposer | None = None) -> RLProposer:
     """Load a trained policy file as a proposer (weights only, no pickled code).
+
+    Args:
+        path: The policy zip.
+        fallback: The search proposer used when an acceptance test rejects the policy's
+            pose (default: :class:`SearchProposer` with its defaults).
 
     Raises:
         MissingArtifactError: The file is missing or not a namo policy.
@@ -181,4 +215,4 @@ def load_rl_proposer(path: Path) -> RLProposer:
     state.update({k: v for k, v in weights.items() if k.startswith("action_net.")})
     actor.load_state_dict(state, strict=True)
     actor.eval()
-    return RLProposer(actor=actor, info=info)
+    return RLProposer(actor=actor, info=info, fallback=fallback or SearchProposer())
