@@ -6,6 +6,7 @@ scene, missing artifact) is one line on stderr, ``namo: error: ...``, and exit c
 
 from __future__ import annotations
 
+import gc
 import json
 import sys
 from dataclasses import dataclass
@@ -484,6 +485,12 @@ def main() -> None:
     except NamoInputError as exc:  # raised outside a stage, e.g. while parsing options
         typer.echo(f"namo: error: {exc}", err=True)
         sys.exit(EXIT_BAD_INPUT)
+    finally:
+        # The process ends here: exempt what it built from the collector's passes at
+        # interpreter exit, which walk every object the imports made to free memory the
+        # OS takes back anyway (a third of a second after `namo run`). Every artifact is
+        # written atomically before this point.
+        gc.freeze()
 
 
 if __name__ == "__main__":

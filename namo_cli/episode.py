@@ -542,7 +542,7 @@ def run_episode(
         return play(runner) if play is not None else runner.run(strategy)
 
 
-def warm_up(params: Params) -> None:
+def warm_up(params: Params, *, removal: bool = True) -> None:
     """Load the compiled planners once (numba caches, FFT plans, the PDDL planner).
 
     The first call of a numba function loads (or compiles) its machine code; charging
@@ -563,6 +563,8 @@ def warm_up(params: Params) -> None:
     from namo_cli.geometry.visibility import visibility_from_ranges
 
     visibility_from_ranges(np.full(8, 0.5), np.linspace(0, 6, 8), 0.6, 0.6, spec)
+    if not removal:
+        return  # a strategy that never removes a box never plans a pull or a task
     plan_pull(
         ~free, spec, (0.3, 0.6), 0.0, (0.6, 0.6, 0.0), (0.2, 0.2), (0.6, 0.9), 0.1, window_m=1.0
     )

@@ -2,29 +2,48 @@
 
 Colours follow the paper's figures: static obstacles black, movable boxes green, stock
 regions blue, the goal red.
+
+matplotlib is imported by the functions that draw, not with this module, and without
+``pyplot``: a figure is a plain :class:`matplotlib.figure.Figure` (no global figure
+manager, nothing to close), which saves a start-up's worth of imports for the commands
+that draw nothing. The PNGs are the same bytes as through ``pyplot``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Polygon, Rectangle
 
 from namo_cli.artifacts import atomic_path
-from namo_cli.scenes.raster import SceneGrid
-from namo_cli.scenes.scene import Rect, Scene
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from namo_cli.scenes.raster import SceneGrid
+    from namo_cli.scenes.scene import Rect, Scene
 
 STATIC_COLOUR = "black"
 BOX_COLOUR = "tab:green"
 START_COLOUR = "tab:blue"
 GOAL_COLOUR = "tab:red"
 PATH_COLOUR = "tab:orange"
+
+
+def _subplots(figsize: tuple[float, float], dpi: float, **kwargs: Any) -> tuple[Figure, Any]:
+    """``plt.subplots`` without pyplot: a figure and its axes (or array of axes)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=dpi)
+    return fig, fig.subplots(**kwargs)
+
+
+def _save(fig: Figure, path: Path) -> None:
+    """Write ``fig`` as PNG to ``path`` atomically (Agg renders a bare figure's PNG)."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
 
 
 def _extent(grid: SceneGrid) -> tuple[float, float, float, float]:
@@ -34,7 +53,9 @@ def _extent(grid: SceneGrid) -> tuple[float, float, float, float]:
     return (x0, x0 + w * r, y0, y0 + h * r)
 
 
-def _region(ax: plt.Axes, rect: Rect, colour: str, label: str) -> None:
+def _region(ax: Axes, rect: Rect, colour: str, label: str) -> None:
+    from matplotlib.patches import Rectangle
+
     ax.add_patch(
         Rectangle(
             (rect.x_min, rect.y_min),
@@ -50,7 +71,7 @@ def _region(ax: plt.Axes, rect: Rect, colour: str, label: str) -> None:
     )
 
 
-def draw_static(ax: plt.Axes, grid: SceneGrid) -> None:
+def draw_static(ax: Axes, grid: SceneGrid) -> None:
     """The static map in black on white, in world metres (+y up)."""
     ax.imshow(
         np.where(grid.static, 0.0, 1.0),
@@ -63,8 +84,10 @@ def draw_static(ax: plt.Axes, grid: SceneGrid) -> None:
     )
 
 
-def draw_scene(ax: plt.Axes, scene: Scene, grid: SceneGrid) -> None:
+def draw_scene(ax: Axes, scene: Scene, grid: SceneGrid) -> None:
     """Draw a scene on ``ax``: static map, boxes, start and goal regions, in metres."""
+    from matplotlib.patches import Polygon
+
     draw_static(ax, grid)
     _region(ax, scene.start_region, START_COLOUR, "start region")
     _region(ax, scene.goal_region, GOAL_COLOUR, "goal region")
@@ -102,7 +125,7 @@ def save_map_preview(
             dashed when given (it should cross the boxes: that is the NAMO situation).
     """
     aspect = scene.height_m / scene.width_m
-    fig, ax = plt.subplots(figsize=(6.0, max(2.5, 6.0 * aspect) + 0.6), dpi=110)
+    fig, ax = _subplots((6.0, max(2.5, 6.0 * aspect) + 0.6), 110)
     draw_scene(ax, scene, grid)
     if path_xy_m is not None and len(path_xy_m):
         ax.plot(
@@ -111,16 +134,14 @@ def save_map_preview(
     ax.set_title(f"{scene.name} ({scene.kind})", fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=4, fontsize=7, frameon=False)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-    plt.close(fig)
+    _save(fig, path)
 
 
 STOCK_COLOUR = "tab:blue"
 TRAJECTORY_COLOUR = "tab:purple"
 
 
-def draw_episode(ax: plt.Axes, scene: Scene, grid: SceneGrid, record: dict) -> None:
+def draw_episode(ax: Axes, scene: Scene, grid: SceneGrid, record: dict) -> None:
     """Draw one episode on ``ax`` (paper Fig. 7): initial path, trajectory, boxes, stock poses.
 
     Args:
@@ -176,8 +197,10 @@ def draw_episode(ax: plt.Axes, scene: Scene, grid: SceneGrid, record: dict) -> N
 
 
 def _box_patch(
-    ax: plt.Axes, pose: list[float], size: tuple[float, float], fill: bool, label: str | None
+    ax: Axes, pose: list[float], size: tuple[float, float], fill: bool, label: str | None
 ) -> None:
+    from matplotlib.patches import Polygon
+
     x, y, yaw = pose
     c, s = np.cos(yaw), np.sin(yaw)
     hx, hy = size[0] / 2.0, size[1] / 2.0
@@ -200,7 +223,7 @@ def _box_patch(
 def save_episode_picture(path: Path, scene: Scene, grid: SceneGrid, record: dict) -> None:
     """Write the picture of one episode (map, paths, boxes, stock poses, decisions)."""
     aspect = scene.height_m / scene.width_m
-    fig, ax = plt.subplots(figsize=(6.5, max(2.8, 6.5 * aspect) + 0.8), dpi=120)
+    fig, ax = _subplots((6.5, max(2.8, 6.5 * aspect) + 0.8), 120)
     draw_episode(ax, scene, grid, record)
     status = (
         f"{record['total_s']:.1f} s" if record["success"] else f"failed: {record['failure_reason']}"
@@ -210,9 +233,7 @@ def save_episode_picture(path: Path, scene: Scene, grid: SceneGrid, record: dict
     )
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=6.5, frameon=False)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-    plt.close(fig)
+    _save(fig, path)
 
 
 STRATEGY_COLOURS = {
@@ -235,7 +256,7 @@ def save_total_time_bars(path: Path, summary, tier: str) -> None:
     envs = list(dict.fromkeys(part["scene"]))
     strategies = list(dict.fromkeys(part["strategy"]))
     width = 0.8 / max(len(strategies), 1)
-    fig, ax = plt.subplots(figsize=(1.2 + 1.1 * len(envs), 3.4), dpi=120)
+    fig, ax = _subplots((1.2 + 1.1 * len(envs), 3.4), 120)
     for k, strategy in enumerate(strategies):
         rows = part[part["strategy"] == strategy].set_index("scene").reindex(envs)
         xs = np.arange(len(envs)) + (k - (len(strategies) - 1) / 2) * width
@@ -254,16 +275,14 @@ def save_total_time_bars(path: Path, summary, tier: str) -> None:
     ax.legend(fontsize=7, ncol=len(strategies), loc="upper left")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-    plt.close(fig)
+    _save(fig, path)
 
 
 def save_strategy_panels(path: Path, scene: Scene, grid: SceneGrid, records: list[dict]) -> None:
     """One panel per strategy on the same draw (paper Fig. 7)."""
     aspect = scene.height_m / scene.width_m
     n = len(records)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.2 * aspect + 1.2), dpi=110, squeeze=False)
+    fig, axes = _subplots((4.2 * n, 4.2 * aspect + 1.2), 110, nrows=1, ncols=n, squeeze=False)
     for ax, record in zip(axes[0], records, strict=True):
         draw_episode(ax, scene, grid, record)
         status = f"{record['total_s']:.1f} s" if record["success"] else "failed"
@@ -276,6 +295,4 @@ def save_strategy_panels(path: Path, scene: Scene, grid: SceneGrid, records: lis
         list(legend.values()), list(legend), loc="lower center", ncol=5, fontsize=7, frameon=False
     )
     fig.tight_layout(rect=(0, 0.08, 1, 1))
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-    plt.close(fig)
+    _save(fig, path)

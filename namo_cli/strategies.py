@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
@@ -160,6 +160,7 @@ class BypassStrategy:
     """Priority bypass: always detour."""
 
     name: str = "bypass"
+    may_remove: ClassVar[bool] = False
 
     def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
         return bypass_decision(plan_detour(detection, ctx), ctx.speed_mps, "priority bypass")

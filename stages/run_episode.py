@@ -12,7 +12,6 @@ from typing import Any
 from namo_cli.artifacts import ArtifactPaths, json_safe, write_json
 from namo_cli.episode import run_episode, warm_up
 from namo_cli.factory import make_proposer, make_strategy
-from namo_cli.figures import save_episode_picture
 from namo_cli.params import Params
 from namo_cli.platforms.tiers import tier_spec
 from namo_cli.scenes.raster import validate_scene
@@ -43,10 +42,13 @@ def run(
     spec = tier_spec(tier)
     the_strategy = make_strategy(strategy, params, root, tier)
     proposer = make_proposer(params, root)
-    warm_up(params)
+    warm_up(params, removal=getattr(the_strategy, "may_remove", True))
     record = run_episode(
         the_scene, the_strategy, seed, params, proposer, gui=gui, tier=tier
     ).to_dict()
+    # matplotlib is loaded only now, when there is an episode to draw.
+    from namo_cli.figures import save_episode_picture
+
     label = the_strategy.name + spec.file_suffix.replace("_", "-")
     picture = paths.run_picture(the_scene.name, label, seed)
     save_episode_picture(picture, the_scene, grid, record)

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from scipy import fft as sp_fft
 from scipy.ndimage import distance_transform_edt
-from scipy.signal import fftconvolve
 
 from namo_cli.geometry.astar import heap_pop, heap_push
 from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
@@ -74,9 +74,52 @@ def compound_kernel(
     return disc | box
 
 
+def fftconvolve_same(in1: np.ndarray, in2: np.ndarray) -> np.ndarray:
+    """``scipy.signal.fftconvolve(in1, in2, "same")`` for real arrays, bit for bit.
+
+    The same algorithm on :mod:`scipy.fft` (same transform sizes, same precision:
+    float32 stays float32), without importing :mod:`scipy.signal`, which costs about
+    half a second at start-up. ``tests/unit/test_fftconvolve_same.py`` holds it to
+    ``np.array_equal`` with scipy's on random inputs of the shapes used here.
+
+    Args:
+        in1: Real array, e.g. ``(H, W)`` float32 obstacle counts.
+        in2: Real array of the same number of dimensions, e.g. a ``(K, K)`` kernel.
+
+    Returns:
+        The central part of the full linear convolution, the shape of ``in1``.
+    """
+    in1, in2 = np.asarray(in1), np.asarray(in2)
+    if in1.ndim == in2.ndim == 0:
+        return in1 * in2
+    if in1.ndim != in2.ndim:
+        raise ValueError("in1 and in2 should have the same dimensionality")
+    if in1.size == 0 or in2.size == 0:
+        return np.asarray([])
+    if np.iscomplexobj(in1) or np.iscomplexobj(in2):
+        raise TypeError("fftconvolve_same takes real arrays only")
+    s1, s2 = in1.shape, in2.shape
+    # As scipy: axes of length 1 broadcast in the product and get no transform.
+    axes = [a for a in range(in1.ndim) if s1[a] != 1 and s2[a] != 1]
+    shape = [s1[a] + s2[a] - 1 if a in axes else max(s1[a], s2[a]) for a in range(in1.ndim)]
+    if not axes:
+        full = in1 * in2
+    else:
+        if np.issubdtype(in1.dtype, np.integer):
+            in1 = in1.astype(np.float64)
+        if np.issubdtype(in2.dtype, np.integer):
+            in2 = in2.astype(np.float64)
+        fshape = [sp_fft.next_fast_len(shape[a], True) for a in axes]
+        spectrum = sp_fft.rfftn(in1, fshape, axes=axes) * sp_fft.rfftn(in2, fshape, axes=axes)
+        full = sp_fft.irfftn(spectrum, fshape, axes=axes)[tuple(slice(n) for n in shape)]
+    start = [(full.shape[a] - s1[a]) // 2 for a in range(in1.ndim)]
+    centre = tuple(slice(start[a], start[a] + s1[a]) for a in range(in1.ndim))
+    return np.array(full[centre], copy=True)
+
+
 def _cspace(obstacles: np.ndarray, kernel: np.ndarray) -> np.ndarray:
     """Cells where the kernel, centred there, overlaps an obstacle."""
-    hits = fftconvolve(obstacles.astype(np.float32), kernel[::-1, ::-1].astype(np.float32), "same")
+    hits = fftconvolve_same(obstacles.astype(np.float32), kernel[::-1, ::-1].astype(np.float32))
     return hits > 0.5
 
 

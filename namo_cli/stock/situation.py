@@ -13,9 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import fftconvolve
 
 from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
+from namo_cli.planning.motion import fftconvolve_same
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,7 +78,7 @@ class StockSituation:
         centre = self.box_cell
         bad = crop_window(self.bad_cells(), centre, window_px, True)
         kernel = self.envelope_kernel()
-        hits = fftconvolve(bad.astype(np.float32), kernel[::-1, ::-1].astype(np.float32), "same")
+        hits = fftconvolve_same(bad.astype(np.float32), kernel[::-1, ::-1].astype(np.float32))
         ok = hits < 0.5
         # The envelope must stay inside the window too (its cells off-window are unknown).
         half = kernel.shape[0] // 2

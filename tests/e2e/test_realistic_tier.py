@@ -36,7 +36,7 @@ def test_table3_has_the_papers_values_and_explains_every_failure(bench_root: Pat
     assert table.startswith("# Table III")
     assert "| C | Priority bypass | 1 | 0% |" in table  # no detour round box1 in C
     assert "105.1 ± 8.6" in table  # the paper's priority removal on C
-    failures = table.split("## Failures")[1].split("## Recovery")[0]
+    failures = table.split("## Failures\n")[1].split("## Recovery")[0]
     assert "| C | bypass | 0 | no_detour | priority bypass; no detour exists |" in failures
     assert "## Recovery (beyond the paper)" in table
 
