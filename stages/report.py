@@ -92,6 +92,13 @@ def cost_section(paths: ArtifactPaths) -> list[str]:
             f"| {p['n_train']} / {p['n_test']} |",
             "",
         ]
+    for tier in ("simple", "realistic"):
+        table = paths.cost_estimators(tier_spec(tier).file_suffix).with_suffix(".md")
+        if table.exists():
+            found = True
+            out += [
+                table.read_text(encoding="utf-8").replace("# ", "**", 1).replace("\n", "**\n", 1)
+            ]
     if not found:
         out += ["Not run yet: `namo collect-costs` then `namo train-cost` make it.", ""]
     return out
@@ -137,6 +144,7 @@ def run(params: Params, root: Path) -> dict[str, Any]:
     lines += [
         f"![predicted vs true removal time]({n})"
         for n in _copy_figures(paths.stage_dir("train-cost"), "*scatter*.png", out)
+        + _copy_figures(paths.stage_dir("train-cost"), "estimators*.png", out)
     ]
     lines += [""]
 

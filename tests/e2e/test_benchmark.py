@@ -95,3 +95,28 @@ def test_ray_executor_gives_the_same_rows(tmp_path: Path) -> None:
         PARAMS, tmp_path / "ray", strategies="bypass", envs="e", n=2, executor="ray"
     )
     assert resumed["reused"] == 2 and resumed["ran"] == 0
+
+
+def test_a_scene_written_by_scene_new_runs_through_run_and_benchmark(tmp_path: Path) -> None:
+    from namo_cli.failures import Failure
+    from stages import benchmark as bench_stage
+    from stages import run_episode, scene_new
+
+    scene_file = tmp_path / "mine.yaml"
+    scene_new.run(Params(), tmp_path / "art", seed=3, out_path=scene_file)
+    rec = run_episode.run(Params(), tmp_path / "art", scene=str(scene_file), strategy="bypass")
+    assert rec["scene"] == "mine"
+    summary = bench_stage.run(
+        Params(),
+        tmp_path / "art",
+        strategies="bypass,removal",
+        envs=str(scene_file),
+        n=2,
+        workers=1,
+    )
+    assert summary["episodes"] == 4
+    episodes = pd.read_parquet(tmp_path / "art" / "benchmark" / "episodes.parquet")
+    assert set(episodes["scene"]) == {"mine"}
+    # Every failure reason comes from the closed vocabulary.
+    reasons = set(episodes.loc[~episodes["success"], "failure_reason"])
+    assert reasons <= {f.value for f in Failure}
