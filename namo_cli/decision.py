@@ -169,8 +169,14 @@ def choose(
         )
     if removal_s < bypass_s:
         return Decision(
-            "remove", "removal predicted faster", bypass_s, removal_s, detour, stock,
-            parts=parts, plan=plan,
+            "remove",
+            "removal predicted faster",
+            bypass_s,
+            removal_s,
+            detour,
+            stock,
+            parts=parts,
+            plan=plan,
         )
     return Decision(
         "bypass", "bypass predicted faster", bypass_s, removal_s, detour, stock, parts=parts

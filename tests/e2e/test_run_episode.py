@@ -84,7 +84,6 @@ def test_run_animate_writes_the_episode_as_frames(tmp_path: Path) -> None:
     import imageio.v3 as iio
 
     from namo_cli.animation import AnimationConfig, frame_count
-
     from namo_cli.params import Params
 
     rec = stage.run(Params(), tmp_path, scene="e", strategy="bypass", seed=0, animate=True)
