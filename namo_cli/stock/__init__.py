@@ -22,6 +22,17 @@ ENV_ID = "namo/StockRegion-v0"
 if ENV_ID not in gym.registry:
     gym.register(id=ENV_ID, entry_point="namo_cli.stock.env:StockRegionEnv", max_episode_steps=30)
 
+#: The decision itself as an env (:mod:`namo_cli.experiments.decision_env`); registered
+#: here, where gymnasium is imported anyway, by its entry-point string (no import upward).
+DECISION_ENV_ID = "namo/Decision-v0"
+
+if DECISION_ENV_ID not in gym.registry:
+    gym.register(
+        id=DECISION_ENV_ID,
+        entry_point="namo_cli.experiments.decision_env:DecisionEnv",
+        nondeterministic=True,  # rewards include wall-clock planning time
+    )
+
 
 def make_proposer(params: Params, root: Path, social: bool | None = None) -> StockProposer:
     """The proposer ``stock.proposer`` names, with or without social cost.
