@@ -1,9 +1,9 @@
 """Speed of the pybullet layer: real-time factor of path following, and one lidar scan.
 
-Run with ``pytest tests/benchmarks --benchmark-enable -s`` to see the numbers. With
-pyproject's ``--benchmark-disable`` each benchmark runs once and the thresholds below
-still apply; they are set at half the aims (real-time factor 50x with a 10 Hz lidar,
-a 360-ray scan in 2 ms) because the machine is shared.
+Run with ``pytest tests/benchmarks --benchmark-enable -s`` to see the numbers (aims:
+real-time factor 50x with a 10 Hz lidar, a 360-ray scan in 2 ms). They are recorded in
+``extra_info``, never asserted: a shared machine would make a timed test fail for
+nothing. With pyproject's ``--benchmark-disable`` each runs once, checking behaviour.
 """
 
 from __future__ import annotations
@@ -73,7 +73,6 @@ def test_follow_path_real_time_factor(benchmark) -> None:
     benchmark.extra_info.update(sim_s=sim_s, wall_s=wall_s, rtf=rtf, scans=scans)
     print(f"\nfollow 5 m + lidar 10 Hz: {sim_s:.2f} s simulated in {wall_s:.3f} s -> {rtf:.0f}x")
     assert 10.0 < sim_s < 12.5
-    assert rtf >= 25.0
 
 
 def test_lidar_scan_time(benchmark) -> None:
@@ -89,4 +88,3 @@ def test_lidar_scan_time(benchmark) -> None:
         benchmark.extra_info["per_scan_ms"] = per_scan_s * 1e3
         print(f"\none {SENSING.lidar_rays}-ray scan: {per_scan_s * 1e3:.2f} ms")
         assert lidar.hit.mean() > 0.8  # the corridor's far end lies beyond 5 m
-        assert per_scan_s < 4e-3

@@ -19,10 +19,10 @@ from namo_cli.artifacts import ArtifactPaths
 from namo_cli.cost.dataset import WALL_CLOCK_COLUMNS
 from namo_cli.cost.estimator import load_cost_estimator
 from namo_cli.errors import MissingArtifactError
+from namo_cli.experiments.removal_samples import check_scenes
 from namo_cli.factory import make_strategy
 from namo_cli.params import Params, load_params
 from namo_cli.scenes.raster import rasterize_scene
-from namo_cli.scenes.registry import resolve_scene
 from stages import collect_costs, train_cost
 
 REPO = Path(__file__).resolve().parents[2]
@@ -118,7 +118,16 @@ def small_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_train_cost_writes_checkpoint_metrics_and_plot(small_dataset: Path) -> None:
-    params = load_params(None, ["train_cost.cv_folds=2", "train_cost.batch_size=4"])
+    # The paper's CNN as printed: a held-out split by seed, the target planning + execution.
+    params = load_params(
+        None,
+        [
+            "train_cost.cv_folds=2",
+            "train_cost.batch_size=4",
+            "cost.model=cnn",
+            "cost.target=total_s",
+        ],
+    )
     metrics = train_cost.run(params, small_dataset, epochs=3)
     out = train_cost.output_paths(small_dataset, "simple")
     frame = rows(small_dataset)
@@ -144,7 +153,8 @@ def test_train_cost_writes_checkpoint_metrics_and_plot(small_dataset: Path) -> N
     assert np.isfinite(est.predict_masks_s(np.zeros((1, 3, 40, 40), dtype=bool))).all()
     # What the `ours` strategy is built with: the tier's estimator from the artifacts root.
     row = ok.iloc[0]
-    grid = rasterize_scene(resolve_scene(row["scene"]), 0.025)
+    scenes = {sc.name: sc for sc in check_scenes(params)}  # procedural ones rebuilt by seed
+    grid = rasterize_scene(scenes[row["scene"]], 0.025)
     situation = (
         grid.static,
         grid.spec,
