@@ -248,6 +248,7 @@ def write_meta(
     meta = {
         "stage": stage,
         "namo_version": __version__,
+        "versions": library_versions(),
         "code_version": code_version(),
         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "params": params,
@@ -258,3 +259,17 @@ def write_meta(
     target = paths.meta(stage)
     write_json(target, meta)
     return target
+
+
+def library_versions() -> dict[str, str]:
+    """Versions of the libraries whose numbers a stage's results depend on (for the record:
+    the same seed on another torch, numpy or pybullet may give other numbers)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("numpy", "scipy", "torch", "pybullet", "numba", "scikit-learn", "pandas"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -49,3 +50,6 @@ def test_meta_records_inputs_and_params(artifacts_root: Path) -> None:
     assert list(meta["inputs"]) == ["maps/maps.parquet"]
     assert len(meta["inputs"]["maps/maps.parquet"]) == 64
     assert meta_path.parent == artifacts_root / "maps"
+    # The libraries the numbers depend on are on record.
+    assert meta["versions"]["numpy"] == np.__version__
+    assert {"torch", "pybullet", "scipy"} <= set(meta["versions"])
