@@ -93,6 +93,7 @@ STAGE_DIRS: dict[str, str] = {
     "benchmark": "benchmark",
     "report": "report",
     "run": "runs",
+    "train-decision": "decision",
     "collect-costs-realistic": "costs",
     "train-cost-realistic": "costs",
     "benchmark-realistic": "benchmark",

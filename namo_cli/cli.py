@@ -463,6 +463,20 @@ def scene_new(
     _print_summary(_run_stage(ctx, stage.run, seed=seed, out_path=out, name=name, **options))
 
 
+@app.command("train-decision")
+def train_decision(
+    ctx: typer.Context,
+    steps: Annotated[int, typer.Option("--steps", min=1, help="PPO steps (decisions).")] = 1280,
+    eval_episodes: Annotated[
+        int, typer.Option("--eval-episodes", min=1, help="Held-out episodes of the comparison.")
+    ] = 90,
+) -> None:
+    """Train a bypass-or-remove policy on namo/Decision-v0 (beyond the paper)."""
+    from stages import train_decision as stage
+
+    _print_summary(_run_stage(ctx, stage.run, steps=steps, eval_episodes=eval_episodes))
+
+
 @app.command("params")
 def show_params(ctx: typer.Context) -> None:
     """List every parameter with its value in force and what it means."""

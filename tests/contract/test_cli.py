@@ -10,6 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from namo_cli.cli import app
+from namo_cli.errors import NamoInputError
+from namo_cli.params import Params
 
 STAGES = [
     "generate-maps",
@@ -116,3 +118,11 @@ def test_errors_past_the_engine_import_are_one_line(
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("namo: error:") and needle in lines[0], lines
     assert "pybullet" not in proc.stdout
+
+
+def test_train_decision_rejects_a_bad_budget_in_one_line(tmp_path: Path) -> None:
+    from stages import train_decision
+
+    with pytest.raises(NamoInputError, match="at least 1"):
+        train_decision.run(Params(), tmp_path, steps=0)
+    assert not (tmp_path / "decision").exists()
