@@ -46,7 +46,7 @@ from typing import Any, BinaryIO
 
 import numba
 import numpy as np
-from PIL import GifImagePlugin, Image, ImageDraw, ImageFont
+from PIL import Image, ImageDraw, ImageFont
 
 from namo_cli.artifacts import atomic_path
 from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
@@ -518,12 +518,14 @@ class _Renderer:
         finished = t >= tl.end_s - 1e-9
         x, y = tl.robot_at(t)
         poses = {n: tl.box_at(n, t) for n in tl.boxes}
-        ranges, on_box = self._cast(x, y, poses)
-        ends = np.array([x, y]) + ranges[:, None] * self.dirs
-        fan = Image.new("L", (lay.width_px, lay.map_height_px))
-        ImageDraw.Draw(fan).polygon(lay.points(ends), fill=1)
         out = self.base.copy()
-        out[: lay.map_height_px][np.asarray(fan, dtype=bool)] |= _LIT
+        on_box = None
+        if len(self.dirs):  # no rays: no fan (a still picture of the whole episode)
+            ranges, on_box = self._cast(x, y, poses)
+            ends = np.array([x, y]) + ranges[:, None] * self.dirs
+            fan = Image.new("L", (lay.width_px, lay.map_height_px))
+            ImageDraw.Draw(fan).polygon(lay.points(ends), fill=1)
+            out[: lay.map_height_px][np.asarray(fan, dtype=bool)] |= _LIT
         self._clock(out, t, finished)
         out[lay.map_height_px + lay.line_px :] = self._strip(t, finished)
         img = Image.fromarray(out)
@@ -539,8 +541,9 @@ class _Renderer:
             draw.polygon(
                 lay.points(_corners(pose, tl.sizes[name])), fill=idx["box"], outline=idx["box_edge"]
             )
-        for u, v in np.column_stack(lay.to_px(*ends[on_box].T)):
-            draw.rectangle((u - 1, v - 1, u + 1, v + 1), fill=idx["hit"])
+        if on_box is not None:
+            for u, v in np.column_stack(lay.to_px(*ends[on_box].T)):
+                draw.rectangle((u - 1, v - 1, u + 1, v + 1), fill=idx["hit"])
         self._markers(draw, t)
         u, v = lay.to_px(x, y)
         r = max(self.cfg.robot_radius_m * lay.scale_px_per_m, 2.0)
@@ -596,6 +599,8 @@ class _GifStream:
     def add(self, idx: np.ndarray, duration_cs: int) -> None:
         """Append a frame shown for ``duration_cs`` centiseconds."""
         if self.prev is None:
+            from PIL import GifImagePlugin
+
             header, _ = GifImagePlugin.getheader(self._image(idx), info={"loop": 0})
             self.fp.write(b"".join(header))
             r0, r1, c0, c1 = 0, idx.shape[0], 0, idx.shape[1]
@@ -607,6 +612,8 @@ class _GifStream:
                 (0, 1, 0, 1) if rows.size == 0 else (rows[0], rows[-1] + 1, cols[0], cols[-1] + 1)
             )
         crop = self._image(idx[r0:r1, c0:c1])
+        from PIL import GifImagePlugin
+
         data = GifImagePlugin.getdata(crop, (int(c0), int(r0)), duration=10 * max(duration_cs, 1))
         self.fp.write(b"".join(data))
         self.prev = idx
@@ -732,3 +739,25 @@ def animate_episode(
         if gif is not None:
             gif.close()
     return list(targets.values())
+
+
+def save_final_frame(
+    record: Mapping[str, Any],
+    static: np.ndarray,
+    spec: GridSpec,
+    out_path: Path,
+    *,
+    box_sizes_m: Mapping[str, Sequence[float]] | None = None,
+    config: AnimationConfig | None = None,
+) -> Path:
+    """Write the episode's last frame as a PNG (atomic): the trail from the start, the
+    boxes where they ended, every decision as a caption. What ``namo run`` draws: a
+    picture in milliseconds, without matplotlib's start-up (the report's Fig. 7 panels
+    are matplotlib's)."""
+    cfg = config or AnimationConfig()
+    renderer = _Renderer(record, static, spec, box_sizes_m, cfg)
+    end = float(frame_times(record, 10, cfg)[-1])
+    rgb = np.take(PALETTE, renderer.frame(end), axis=0)
+    with atomic_path(Path(out_path)) as tmp:
+        Image.fromarray(rgb).save(tmp, format="PNG")
+    return Path(out_path)

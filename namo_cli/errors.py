@@ -12,7 +12,16 @@ EXIT_BAD_INPUT = 2
 
 
 class NamoInputError(Exception):
-    """Bad input the user can fix; reported as one line, exit code 2."""
+    """Bad input the user can fix; reported as one line, exit code 2.
+
+    The message is kept to one line whatever it quotes: a line break inside a user's key
+    or file name is shown escaped.
+    """
+
+    def __init__(self, *args: object) -> None:
+        if args and isinstance(args[0], str):
+            args = (args[0].replace("\r", "\\r").replace("\n", "\\n"), *args[1:])
+        super().__init__(*args)
 
 
 class ParamsError(NamoInputError):

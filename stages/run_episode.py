@@ -6,6 +6,7 @@ the episode record as JSON beside it.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -46,25 +47,25 @@ def run(
     record = run_episode(
         the_scene, the_strategy, seed, params, proposer, gui=gui, tier=tier
     ).to_dict()
-    # matplotlib is loaded only now, when there is an episode to draw.
-    from namo_cli.figures import save_episode_picture
+    from namo_cli.animation import AnimationConfig, animate_episode, save_final_frame
 
     label = the_strategy.name + spec.file_suffix.replace("_", "-")
     picture = paths.run_picture(the_scene.name, label, seed)
-    save_episode_picture(picture, the_scene, grid, record)
+    p = spec.effective_params(params)
+    config = AnimationConfig(
+        lidar_rays=p.sensing.lidar_rays,
+        lidar_range_m=p.sensing.lidar_range_m,
+        detection_range_m=p.sensing.detection_range_m,
+        robot_radius_m=p.robot.radius_m,
+    )
+    sizes = {b.name: (b.size_x_m, b.size_y_m) for b in the_scene.boxes}
+    # The episode's last frame: drawn in milliseconds (matplotlib alone takes half a
+    # second to start; `namo report` draws the Fig. 7 panels with it).
+    still = dataclasses.replace(config, lidar_rays=0)  # no lidar fan in a still picture
+    save_final_frame(record, grid.static, grid.spec, picture, box_sizes_m=sizes, config=still)
     write_json(paths.run_record(the_scene.name, label, seed), json_safe(record))
     record["picture"] = str(picture)
     if animate:
-        from namo_cli.animation import AnimationConfig, animate_episode
-
-        p = spec.effective_params(params)
-        config = AnimationConfig(
-            lidar_rays=p.sensing.lidar_rays,
-            lidar_range_m=p.sensing.lidar_range_m,
-            detection_range_m=p.sensing.detection_range_m,
-            robot_radius_m=p.robot.radius_m,
-        )
-        sizes = {b.name: (b.size_x_m, b.size_y_m) for b in the_scene.boxes}
         written = animate_episode(
             record,
             grid.static,

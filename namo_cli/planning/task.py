@@ -44,11 +44,11 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
 
-from tarski.fstrips import AddEffect, DelEffect, Problem
-from tarski.io import FstripsReader
-from tarski.syntax import Atom, CompoundFormula, Connective, Tautology, Variable
+if TYPE_CHECKING:  # tarski loads when a task is planned, not when this module is imported
+    from tarski.fstrips import Problem
+    from tarski.syntax import Atom, Variable
 
 PlannerName = Literal["lapkt-brfs", "tarski-bfs"]
 
@@ -272,6 +272,8 @@ class _GroundTask:
 
 
 def _literals(formula: object, what: str) -> list[tuple[Atom, bool]]:
+    from tarski.syntax import Atom, CompoundFormula, Connective, Tautology
+
     """A conjunction of literals as (atom, positive) pairs; anything else is refused."""
     if isinstance(formula, Tautology):
         return []
@@ -286,6 +288,8 @@ def _literals(formula: object, what: str) -> list[tuple[Atom, bool]]:
 
 
 def _atom_key(atom: Atom, binding: dict[str, str]) -> str:
+    from tarski.syntax import Variable
+
     args = [binding[t.symbol] if isinstance(t, Variable) else str(t.symbol) for t in atom.subterms]
     return f"({' '.join([atom.predicate.name, *args])})"
 
@@ -313,6 +317,9 @@ def _bindings(
 
 
 def _ground(problem: Problem) -> _GroundTask:
+    from tarski.fstrips import AddEffect, DelEffect
+    from tarski.syntax import Atom, Tautology, Variable
+
     """Ground every action over the typed objects; static literals are checked here.
 
     Operators come out in a fixed order (actions as in the domain, parameters varying over
@@ -524,6 +531,8 @@ def _solve(
 ) -> tuple[_GroundTask, list[int] | None]:
     if planner not in get_args(PlannerName):
         raise ValueError(f"unknown planner {planner!r}; choose one of {get_args(PlannerName)}")
+    from tarski.io import FstripsReader
+
     reader = FstripsReader(raise_on_error=True, theories=None)
     # comments cost lexing time (~1.5 ms of ~6 for the shipped, commented domain)
     reader.parse_domain_string(re.sub(r";[^\n]*", "", (domain or domain_path()).read_text()))

@@ -40,7 +40,11 @@ def test_removal_moves_the_box_to_a_stock_pose_off_the_initial_path(removal_reco
     assert distance_to_box_m(initial_path, moved).min() > 0.25
     start = rec["boxes_initial"]["box1"]
     assert np.hypot(final[0] - start[0], final[1] - start[1]) > 0.2
-    assert Path(rec["picture"]).stat().st_size > 10_000
+    from PIL import Image
+
+    with Image.open(rec["picture"]) as picture:  # a real picture of the episode
+        assert picture.format == "PNG" and picture.width == 640
+        assert len(picture.convert("RGB").getcolors(maxcolors=4096) or []) >= 5
 
 
 def test_timings_add_up(removal_record) -> None:
