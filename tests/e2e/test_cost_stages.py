@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import signal
 import subprocess
@@ -44,7 +45,11 @@ def collector(root: Path, n: int, workers: int) -> subprocess.Popen:
 
 def rows(root: Path) -> pd.DataFrame:
     path = ArtifactPaths(root).cost_dataset()
-    return pd.read_parquet(path) if path.exists() else pd.DataFrame({"sample_index": []})
+    if not path.exists():
+        return pd.DataFrame({"sample_index": []})
+    # One read of one file: a reader that opened the path twice (footer, then pages) could
+    # straddle the collector's atomic rename and see half of each version.
+    return pd.read_parquet(io.BytesIO(path.read_bytes()))
 
 
 def wait_for(predicate, proc: subprocess.Popen, timeout_s: float = 120.0) -> None:
