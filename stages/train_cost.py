@@ -27,7 +27,14 @@ from typing import Any
 
 import numpy as np
 
-from namo_cli.artifacts import ArtifactPaths, atomic_path, read_parquet, write_json, write_text
+from namo_cli.artifacts import (
+    ArtifactPaths,
+    atomic_path,
+    read_parquet,
+    write_json,
+    write_parquet,
+    write_text,
+)
 from namo_cli.cost.comparison import (
     ComparisonConfig,
     compare,
@@ -181,7 +188,7 @@ def _compare_families(
     with progress_bar(f"estimators ({tier})", fits) as advance:
         result = compare(ok, masks, None, families, ccfg, fcfg, on_fit=lambda *_: advance(1))
     table = result.table
-    write_parquet_table(out["estimators"], table)
+    write_parquet(out["estimators"], table)
     write_text(
         out["estimators"].with_suffix(".md"),
         f"# Removal-time estimators, {tier} tier ({n_cv}-fold, target {params.cost.target})\n\n"
@@ -191,12 +198,6 @@ def _compare_families(
     plot_learning_curves(
         table, out["estimators"].with_suffix(".png"), f"Removal-time estimators, {tier} tier"
     )
-
-
-def write_parquet_table(path: Path, table: Any) -> None:
-    from namo_cli.artifacts import write_parquet
-
-    write_parquet(path, table)
 
 
 def _train_linear(
