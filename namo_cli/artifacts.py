@@ -61,9 +61,9 @@ class ArtifactPaths:
         tier never makes the other's estimator stale."""
         return self.stage_dir("collect-costs") / f"dataset{suffix}.parquet"
 
-    def cost_model(self, suffix: str = "") -> Path:
-        """The default (linear) removal-time estimator, JSON."""
-        return self.stage_dir("train-cost") / f"removal_model{suffix}.json"
+    def cost_model(self, family: str, suffix: str = "") -> Path:
+        """A feature family's removal-time estimator (``cost.model``), JSON."""
+        return self.stage_dir("train-cost") / f"removal_model_{family}{suffix}.json"
 
     def cost_estimators(self, suffix: str = "") -> Path:
         """The comparison of estimator families (parquet; ``.md`` and ``.png`` beside it)."""

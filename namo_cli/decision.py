@@ -41,6 +41,7 @@ class Detection:
         path: The current path to the goal, which the box blocks.
         visible: ``(H, W) bool`` lidar-visible free space from the robot, the box's own
             footprint counted clear.
+        robot_yaw_rad: Robot heading [rad].
     """
 
     box: KnownBox
@@ -48,6 +49,7 @@ class Detection:
     goal_xy_m: tuple[float, float]
     path: GridPath
     visible: np.ndarray
+    robot_yaw_rad: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)

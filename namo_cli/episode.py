@@ -310,13 +310,13 @@ class EpisodeRunner:
         name, sc = self._blocking, self._last_scan
         assert name is not None and sc is not None
         belief = self.s.belief
-        x, y, _ = self.platform.pose()
+        x, y, yaw = self.platform.pose()
         with self.s.clock.measure("global_path"):
             through = belief.plan((x, y), self.goal)
             visible = self.platform.visible_area(belief, name, sc)
         path = through if through is not None else self.s.path
         assert path is not None
-        return Detection(belief.boxes[name], (x, y), self.goal, path, visible)
+        return Detection(belief.boxes[name], (x, y), self.goal, path, visible, yaw)
 
     def apply(self, detection: Detection, decision: Decision) -> None:
         """Execute ``decision`` for ``detection`` and record it."""

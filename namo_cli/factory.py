@@ -87,13 +87,19 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
     if name == "ours":
         suffix = tier_spec(tier).file_suffix
         paths = ArtifactPaths(root)
-        if params.cost.model == "linear":
-            from namo_cli.cost.linear import load_linear
+        if params.cost.model == "cnn":
+            from namo_cli.cost.estimator import load_cost_estimator
 
-            return OursStrategy(load_linear(paths.cost_model(suffix)))
-        from namo_cli.cost.estimator import load_cost_estimator
+            return OursStrategy(load_cost_estimator(paths.cost_net(suffix)))
+        from namo_cli.cost.feature_estimator import load_feature_estimator
 
-        return OursStrategy(load_cost_estimator(paths.cost_net(suffix)))
+        model = params.cost.model
+        estimator = load_feature_estimator(paths.cost_model(model, suffix))
+        if estimator.name != model:
+            raise NamoInputError(
+                f"{paths.cost_model(model, suffix)} holds a {estimator.name} model, not {model}"
+            )
+        return OursStrategy(estimator)
     if name in (plugins := plugin_strategies()):
         return _plugin(plugins[name].load(), name, params, root, tier)
     if is_strategy_reference(name):

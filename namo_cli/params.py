@@ -293,10 +293,14 @@ class CostParams:
     ~1.8 m beyond it (box footprint included) still fits in the worst direction.
     """
 
-    model: Literal["linear", "cnn"] = _p(
-        "linear",
-        "the removal-time estimator `ours` uses: linear (on the planned approach and pull "
-        "lengths; the default, chosen by cross-validation) | cnn (appendix C as printed)",
+    model: Literal["gbt", "gbt_geom", "linear", "linear_lengths", "linear_geom", "mean", "cnn"] = (
+        _p(
+            "gbt",
+            "the removal-time estimator `ours` uses: gbt (gradient-boosted trees on the planned "
+            "lengths and the geometry; the default, chosen by cross-validation) | linear (ridge on "
+            "the same features) | linear_lengths (a line through the planned lengths) | "
+            "gbt_geom / linear_geom (no motion plan) | mean | cnn (appendix C as printed)",
+        )
     )
     target: Literal["execution_s", "total_s"] = _p(
         "execution_s",

@@ -228,6 +228,7 @@ class OursStrategy:
                         box.size_m,
                         stock_xy,
                         plan=plan,
+                        robot_yaw_rad=detection.robot_yaw_rad,
                     )
                     removal_s = removal_time_s(
                         predicted,

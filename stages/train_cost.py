@@ -4,9 +4,12 @@ Reads ``artifacts/costs/dataset.parquet`` (``namo collect-costs``) and keeps the
 successful samples of the tier. Every estimator family (:mod:`namo_cli.cost.families`:
 the mean, linear models, gradient-boosted trees, the paper's CNN and the CNN with the
 scalar features) is cross-validated on the same folds, with learning curves:
-``estimators.parquet`` / ``.md`` / ``.png``. Then the estimator ``cost.model`` names is
-trained on every sample: ``linear`` (the default, the line through the planned approach
-and pull lengths, :mod:`namo_cli.cost.linear`) writes ``removal_model.json``; ``cnn``
+``estimators.parquet`` / ``.md`` / ``.png``. Then every feature family of the
+comparison (and ``cost.model``'s) is fitted on every sample and saved as
+``removal_model_<family>.json`` (:mod:`namo_cli.cost.feature_estimator`, no pickle), so
+``--set cost.model=<family>`` benchmarks any of them without retraining;
+``metrics.json`` holds the cross-validated figures of ``cost.model`` (the comparison's
+folds) and ``cost_scatter.png`` its out-of-fold predictions. ``cost.model=cnn``
 (appendix C) splits 80/20 by sample seed and writes:
 
 * ``cost_net.pt``: state dict + normalisation, plain tensors and numbers only, so
@@ -36,14 +39,17 @@ from namo_cli.artifacts import (
     write_text,
 )
 from namo_cli.cost.comparison import (
+    POOLED,
     ComparisonConfig,
+    best_family,
     compare,
     markdown_table,
     plot_learning_curves,
 )
 from namo_cli.cost.dataset import masks_of
-from namo_cli.cost.families import FamilyConfig
-from namo_cli.cost.linear import FEATURES, LinearRemovalTime, cross_validate_linear, fit_linear
+from namo_cli.cost.families import SAVABLE_FAMILIES, FamilyConfig, make_model
+from namo_cli.cost.feature_estimator import FeatureRemovalTime
+from namo_cli.cost.features import feature_matrix
 from namo_cli.cost.training import (
     checkpoint,
     cross_validate,
@@ -69,7 +75,6 @@ def output_paths(root: Path, tier: str) -> dict[str, Path]:
     paths, suffix = ArtifactPaths(root), tier_spec(tier).file_suffix
     return {
         "checkpoint": paths.cost_net(suffix),
-        "model": paths.cost_model(suffix),
         "estimators": paths.cost_estimators(suffix),
         "metrics": paths.cost_metrics(suffix),
         "scatter": paths.cost_scatter(suffix),
@@ -146,18 +151,16 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
     out = output_paths(root, tier)
     n_cv = cfg.cv_folds if cfg.cv_folds >= 2 and len(ok) >= cfg.cv_folds else 0
     wall0 = time.perf_counter()
-    if n_cv:
-        _compare_families(ok, masks, params, cfg, n_cv, out, tier)
-    if params.cost.model == "linear":
-        metrics = _train_linear(ok, times, index, params, n_cv, out, tier)
+    features = feature_matrix(ok, masks)
+    table = _compare_families(ok, masks, features, params, cfg, n_cv, out, tier) if n_cv else None
+    if params.cost.model != "cnn":
+        metrics, outputs = _train_features(ok, masks, features, table, params, root, out, tier)
         metrics["n_failed_left_out"] = int(len(mine) - len(ok))
-        metrics["train_wall_s"] = time.perf_counter() - wall0
-        outputs = [out[k] for k in ("model", "metrics", "scatter")]
     else:
         metrics = _train_cnn(masks, times, index, ok, mine, params, cfg, res[0], out, tier)
-        metrics["train_wall_s"] = time.perf_counter() - wall0
         outputs = [out[k] for k in ("checkpoint", "metrics", "scatter")]
-    if n_cv:
+    metrics["train_wall_s"] = time.perf_counter() - wall0
+    if n_cv and params.cost.model == "cnn":
         outputs.append(out["estimators"])
     write_meta(
         ArtifactPaths(root),
@@ -170,13 +173,28 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
     return metrics
 
 
+#: The families every train-cost compares (``cost.model``'s is added when not among them).
+COMPARED: tuple[str, ...] = ("mean", "linear_lengths", "linear", "gbt", "cnn", "cnn_features")
+
+
 def _compare_families(
-    ok: Any, masks: np.ndarray, params: Params, cfg: Any, n_cv: int, out: dict, tier: str
-) -> None:
-    """Every family on the same folds and learning-curve sizes; the table and the curves."""
+    ok: Any,
+    masks: np.ndarray,
+    features: np.ndarray,
+    params: Params,
+    cfg: Any,
+    n_cv: int,
+    out: dict,
+    tier: str,
+) -> Any:
+    """Every family on the same folds and learning-curve sizes; the table and the curves.
+
+    Returns:
+        The :class:`~namo_cli.cost.comparison.Comparison`.
+    """
     import dataclasses
 
-    families = ("mean", "linear_lengths", "linear", "gbt", "cnn", "cnn_features")
+    families = COMPARED + tuple(f for f in (params.cost.model,) if f not in COMPARED)
     ccfg = ComparisonConfig(
         folds=n_cv,
         seed=params.seed,
@@ -186,7 +204,7 @@ def _compare_families(
     fcfg = FamilyConfig(seed=params.seed, threads=cfg.torch_threads, cnn=dataclasses.replace(cfg))
     fits = n_cv * len(families) * 8
     with progress_bar(f"estimators ({tier})", fits) as advance:
-        result = compare(ok, masks, None, families, ccfg, fcfg, on_fit=lambda *_: advance(1))
+        result = compare(ok, masks, features, families, ccfg, fcfg, on_fit=lambda *_: advance(1))
     table = result.table
     write_parquet(out["estimators"], table)
     write_text(
@@ -198,39 +216,83 @@ def _compare_families(
     plot_learning_curves(
         table, out["estimators"].with_suffix(".png"), f"Removal-time estimators, {tier} tier"
     )
+    return result
 
 
-def _train_linear(
-    ok: Any, times: np.ndarray, index: np.ndarray, params: Params, n_cv: int, out: dict, tier: str
-) -> dict[str, Any]:
-    """The default estimator: least squares on the planned lengths; its own CV figures."""
-    from namo_cli.cost.comparison import fold_of
+def _train_features(
+    ok: Any,
+    masks: np.ndarray,
+    features: np.ndarray,
+    comparison: Any,
+    params: Params,
+    root: Path,
+    out: dict,
+    tier: str,
+) -> tuple[dict[str, Any], list[Path]]:
+    """Fit every savable family on all samples and save each; metrics of ``cost.model``.
 
-    x = ok[list(FEATURES)].to_numpy(dtype=float)
-    coef = fit_linear(x, times)
+    Returns:
+        The metrics (cross-validated figures of ``cost.model`` from the comparison's
+        folds at the full size; the family cross-validation ranks first) and the files.
+    """
+    model, target = params.cost.model, params.cost.target
+    y = ok[target].to_numpy(dtype=float)
+    paths, suffix = ArtifactPaths(root), tier_spec(tier).file_suffix
+    families = [f for f in (*COMPARED, model) if f in SAVABLE_FAMILIES]
+    written: list[Path] = []
+    for family in dict.fromkeys(families):
+        fitted = make_model(family, FamilyConfig(seed=params.seed)).fit(features, masks, y)
+        estimator = FeatureRemovalTime(
+            family, fitted, target, params.cost.mask_px, params.cost.mask_resolution_m
+        )
+        path = paths.cost_model(family, suffix)
+        estimator.save(path, {"tier": tier, "n_train": int(len(ok))})
+        written.append(path)
     metrics: dict[str, Any] = {
         "tier": tier,
-        "model": "linear",
-        "target": params.cost.target,
-        "features": list(FEATURES),
-        "coef": [float(c) for c in coef],
+        "model": model,
+        "target": target,
         "n_train": int(len(ok)),
         "n_test": 0,
-        "mean_time_s": float(times.mean()),
+        "mean_time_s": float(y.mean()),
         "target_ratio": 0.75,
     }
-    cv_pred = None
-    if n_cv:
-        cv_pred, cv = cross_validate_linear(x, times, fold_of(index, n_cv, params.seed))
-        metrics["cross_validation"] = cv
-        metrics.update(d_abs=cv["d_abs"], d_avg=cv["d_avg"], ratio_d_abs_d_avg=cv["ratio"])
-    LinearRemovalTime(tuple(float(c) for c in coef), params.cost.target).save(
-        out["model"], {"tier": tier, "n_train": int(len(ok))}
-    )
+    if comparison is not None:
+        table = comparison.table
+        n = int(table["n"].max())
+        mine = table[(table["family"] == model) & (table["n"] == n)]
+        pooled = mine[mine["fold"] == POOLED].iloc[0]
+        metrics["cross_validation"] = {
+            "d_abs": float(pooled["d_abs_s"]),
+            "d_avg": float(pooled["d_avg_s"]),
+            "ratio": float(pooled["ratio"]),
+            "folds": [
+                {
+                    "fold": int(r.fold),
+                    "n_test": int(r.n_test),
+                    "d_abs": r.d_abs_s,
+                    "d_avg": r.d_avg_s,
+                }
+                for r in mine[mine["fold"] != POOLED].itertuples()
+            ],
+        }
+        metrics.update(
+            d_abs=float(pooled["d_abs_s"]),
+            d_avg=float(pooled["d_avg_s"]),
+            ratio_d_abs_d_avg=float(pooled["ratio"]),
+            best_by_cross_validation=best_family(table),
+        )
+        pred = comparison.predictions
+        oof = pred[(pred["family"] == model) & (pred["n"] == n)]
+        _scatter(
+            out["scatter"],
+            (oof["y_s"].to_numpy(), oof["predicted_s"].to_numpy()),
+            None,
+            f"Removal-time estimator ({model}, out of fold)",
+        )
+        written += [out["scatter"], out["estimators"]]
     write_json(out["metrics"], metrics)
-    shown = (times, cv_pred) if cv_pred is not None else (times, x @ coef[1:] + coef[0])
-    _scatter(out["scatter"], shown, None, "Removal-time estimator (linear, out of fold)")
-    return metrics
+    return metrics, [*written, out["metrics"]]
 
 
 def _train_cnn(

@@ -52,6 +52,7 @@ class CostEstimator(Protocol):
         box_size_m: tuple[float, float],
         stock_xy_m: tuple[float, float],
         plan: Any = None,
+        robot_yaw_rad: float = 0.0,
     ) -> float:
         """Predicted removal time [s].
 
@@ -62,6 +63,8 @@ class CostEstimator(Protocol):
             box_pose: Box ``(x [m], y [m], yaw [rad])`` at detection.
             box_size_m: Box sides [m].
             stock_xy_m: Box centre at the proposed stock pose [m].
+            plan: The planned removal (``needs_plan``), else None.
+            robot_yaw_rad: Robot heading at detection [rad].
         """
         ...
 
@@ -83,6 +86,7 @@ class MeanTimeEstimator:
         box_size_m: tuple[float, float],
         stock_xy_m: tuple[float, float],
         plan: Any = None,
+        robot_yaw_rad: float = 0.0,
     ) -> float:
         return float(self.mean_s)
 
@@ -169,6 +173,7 @@ class CnnCostEstimator:
         box_size_m: tuple[float, float],
         stock_xy_m: tuple[float, float],
         plan: Any = None,
+        robot_yaw_rad: float = 0.0,
     ) -> float:
         m = self.masks(static, spec, robot_xy_m, box_pose, box_size_m, stock_xy_m)
         buf = self._buffer.numpy()

@@ -12,7 +12,7 @@ Every family learns ``c`` (the removal time [s], e.g. ``total_s``) from the same
 ``linear_lengths``  the same on the two planned lengths only (``nav_length_m``,
                     ``pull_length_m``): time = a + b nav + c pull, the fewest parameters
 ``linear_geom``     the same on :data:`~.features.GEOMETRY_FEATURES` only (no motion plan)
-``gbt``             scikit-learn's HistGradientBoostingRegressor on the features
+``gbt``             LightGBM's gradient-boosted trees on the features
 ``gbt_geom``        the same on the geometry features only
 ``cnn``             appendix C's CNN as printed (:mod:`.net`, trained by
                     :func:`~.training.train_cost_net`)
@@ -20,11 +20,15 @@ Every family learns ``c`` (the removal time [s], e.g. ``total_s``) from the same
                     convolution output, before FC(1)
 ==================  ====================================================================
 
-**Determinism**: every ``fit`` runs under :func:`deterministic`: ``torch.manual_seed``
-(inside the training loop), ``torch.use_deterministic_algorithms(True)``, ``threads``
-torch intra-op threads and as many OpenMP/BLAS threads (threadpoolctl), restored after;
-scikit-learn models get ``random_state=seed``. Two fits on the same data give identical
-predictions.
+**Determinism**: the networks and the ridge fit run under :func:`deterministic`:
+``torch.manual_seed`` (inside the training loop), ``torch.use_deterministic_algorithms``,
+``threads`` torch intra-op threads and as many OpenMP/BLAS threads (threadpoolctl),
+restored after; LightGBM gets ``seed``, ``deterministic`` and ``threads``. Two fits on
+the same data give identical predictions.
+
+**Saving** (:data:`SAVABLE_FAMILIES`): the feature families write their fitted state as
+JSON-safe data (``to_dict``; the trees as LightGBM's model text) and
+:func:`model_from_dict` reads it back; nothing is unpickled.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ import contextlib
 import dataclasses
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 import torch
@@ -81,7 +85,7 @@ class FamilyConfig:
         gbt_max_iter: Boosting rounds (no early stopping: it would hold out a seeded split).
         gbt_learning_rate: Shrinkage of each round.
         gbt_max_leaf_nodes: Leaves per tree.
-        gbt_min_samples_leaf: Fewest samples in a leaf (small data: 5, not sklearn's 20).
+        gbt_min_samples_leaf: Fewest samples in a leaf (small data: 5, not LightGBM's 20).
         gbt_l2: L2 penalty on leaf values.
         gbt_loss: ``squared_error`` predicts the expected time (what the decision adds),
             ``absolute_error`` the median.
@@ -143,16 +147,29 @@ class MeanModel:
         n = len(features) if features is not None else len(_need(masks, "inputs", self.name))
         return np.full(n, self.mean_s)
 
+    def to_dict(self) -> dict[str, Any]:
+        """The fitted state as JSON-safe data (:func:`model_from_dict` reads it)."""
+        return {"mean_s": self.mean_s}
+
+    def load_state(self, state: dict[str, Any]) -> MeanModel:
+        self.mean_s = float(state["mean_s"])
+        return self
+
 
 class LinearModel:
-    """Ridge regression on standardised features (NaN imputed by the training median)."""
+    """Ridge regression on standardised features (NaN imputed by the training median).
+
+    scikit-learn fits it (alpha by leave-one-out among ``ridge_alphas``); the prediction
+    is the fitted affine map in numpy, so a saved model is a few numbers in JSON.
+    """
 
     def __init__(
         self, cfg: FamilyConfig, names: tuple[str, ...] = FEATURE_NAMES, name: str = "linear"
     ) -> None:
         self.name, self.cfg, self.names = name, cfg, names
         self._cols = _columns(names)
-        self._model = None
+        self.fill = self.mean = self.scale = self.coef = np.zeros(len(names))
+        self.intercept_s = float("nan")
 
     def fit(
         self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
@@ -163,56 +180,113 @@ class LinearModel:
         from sklearn.preprocessing import StandardScaler
 
         x = _need(features, "features", self.name)[:, self._cols]
-        self._model = make_pipeline(
-            SimpleImputer(strategy="median", keep_empty_features=True),
-            StandardScaler(),
-            RidgeCV(alphas=self.cfg.ridge_alphas),
-        )
+        imputer = SimpleImputer(strategy="median", keep_empty_features=True)
+        scaler, ridge = StandardScaler(), RidgeCV(alphas=self.cfg.ridge_alphas)
         with deterministic(self.cfg.threads):
-            self._model.fit(x, np.asarray(y_s, dtype=float))
+            make_pipeline(imputer, scaler, ridge).fit(x, np.asarray(y_s, dtype=float))
+        self.fill = np.asarray(imputer.statistics_, dtype=float)
+        self.mean, self.scale = np.asarray(scaler.mean_), np.asarray(scaler.scale_)
+        self.coef, self.intercept_s = np.asarray(ridge.coef_), float(ridge.intercept_)
         return self
 
     def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
-        x = _need(features, "features", self.name)[:, self._cols]
-        with deterministic(self.cfg.threads):
-            return np.asarray(self._model.predict(x), dtype=float)
+        x = np.asarray(_need(features, "features", self.name), dtype=float)[:, self._cols]
+        x = np.where(np.isnan(x), self.fill, x)
+        return ((x - self.mean) / self.scale) @ self.coef + self.intercept_s
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fitted state as JSON-safe data (:func:`model_from_dict` reads it)."""
+        arrays = {k: getattr(self, k).tolist() for k in ("fill", "mean", "scale", "coef")}
+        return {**arrays, "intercept_s": self.intercept_s}
+
+    def load_state(self, state: dict[str, Any]) -> LinearModel:
+        for k in ("fill", "mean", "scale", "coef"):
+            value = np.asarray(state[k], dtype=float)
+            if value.shape != (len(self.names),) or not np.isfinite(value).all():
+                raise ValueError(f"bad {k} for {len(self.names)} features")
+            setattr(self, k, value)
+        self.intercept_s = float(state["intercept_s"])
+        return self
+
+
+class _NullLogger:
+    """LightGBM's log sink: its messages (a bad model file's ``[Fatal]`` line among them)
+    would break the one-line error; the exception it raises says the same."""
+
+    def info(self, msg: str) -> None:
+        pass
+
+    def warning(self, msg: str) -> None:
+        pass
+
+
+def _quiet_lightgbm() -> Any:
+    import lightgbm
+
+    lightgbm.register_logger(_NullLogger())
+    return lightgbm
 
 
 class GbtModel:
-    """scikit-learn's HistGradientBoostingRegressor on the features (NaN handled natively)."""
+    """Gradient-boosted trees (LightGBM) on the features, NaN handled natively.
+
+    LightGBM, not scikit-learn's HistGradientBoostingRegressor: its model has a
+    documented text format (``model_to_string``), so the estimator ``ours`` uses is
+    saved and loaded without pickle; ``deterministic`` with row-wise histograms and
+    ``threads`` threads makes two fits on the same data identical.
+    """
 
     def __init__(
         self, cfg: FamilyConfig, names: tuple[str, ...] = FEATURE_NAMES, name: str = "gbt"
     ) -> None:
         self.name, self.cfg, self.names = name, cfg, names
         self._cols = _columns(names)
-        self._model = None
+        self._booster: Any = None
 
     def fit(
         self, features: np.ndarray | None, masks: np.ndarray | None, y_s: np.ndarray
     ) -> GbtModel:
-        from sklearn.ensemble import HistGradientBoostingRegressor
-
+        lightgbm = _quiet_lightgbm()
         c = self.cfg
         x = _need(features, "features", self.name)[:, self._cols]
-        self._model = HistGradientBoostingRegressor(
-            loss=c.gbt_loss,
-            learning_rate=c.gbt_learning_rate,
-            max_iter=c.gbt_max_iter,
-            max_leaf_nodes=c.gbt_max_leaf_nodes,
-            min_samples_leaf=c.gbt_min_samples_leaf,
-            l2_regularization=c.gbt_l2,
-            early_stopping=False,
-            random_state=c.seed,
-        )
-        with deterministic(c.threads):
-            self._model.fit(x, np.asarray(y_s, dtype=float))
+        params = {
+            "objective": "regression" if c.gbt_loss == "squared_error" else "regression_l1",
+            "learning_rate": c.gbt_learning_rate,
+            "num_leaves": c.gbt_max_leaf_nodes,
+            "min_data_in_leaf": c.gbt_min_samples_leaf,
+            "lambda_l2": c.gbt_l2,
+            "seed": c.seed,
+            "num_threads": c.threads,
+            "deterministic": True,
+            "force_row_wise": True,
+            "verbose": -1,
+        }
+        data = lightgbm.Dataset(x, np.asarray(y_s, dtype=float), params={"verbose": -1})
+        self._booster = lightgbm.train(params, data, num_boost_round=c.gbt_max_iter)
         return self
 
     def predict(self, features: np.ndarray | None, masks: np.ndarray | None) -> np.ndarray:
-        x = _need(features, "features", self.name)[:, self._cols]
-        with deterministic(self.cfg.threads):
-            return np.asarray(self._model.predict(x), dtype=float)
+        x = np.asarray(_need(features, "features", self.name), dtype=float)[:, self._cols]
+        return np.asarray(self._booster.predict(x, num_threads=self.cfg.threads), dtype=float)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fitted trees in LightGBM's text format (:func:`model_from_dict` reads it)."""
+        return {"lightgbm_model": self._booster.model_to_string()}
+
+    def load_state(self, state: dict[str, Any]) -> GbtModel:
+        from namo_cli.quiet import quiet_c_output
+
+        lightgbm = _quiet_lightgbm()
+        try:
+            # its C parser prints a bad file's [Fatal] line itself; the exception says it
+            with quiet_c_output():
+                booster = lightgbm.Booster(model_str=str(state["lightgbm_model"]))
+        except lightgbm.basic.LightGBMError as exc:
+            raise ValueError(f"not LightGBM model text ({exc})") from None
+        if booster.num_feature() != len(self.names):
+            raise ValueError(f"trees over {booster.num_feature()} features, not {len(self.names)}")
+        self._booster = booster
+        return self
 
 
 def _cnn_params(cfg: FamilyConfig) -> TrainCostParams:
@@ -381,3 +455,24 @@ def make_model(name: str, cfg: FamilyConfig | None = None) -> RemovalTimeModel:
     if name not in FAMILIES:
         raise ParamsError(f"unknown estimator family '{name}'; known: {', '.join(FAMILIES)}")
     return FAMILIES[name](cfg or FamilyConfig())
+
+
+#: Families the ``ours`` strategy can use from a saved JSON model (the networks are
+#: saved as checkpoints instead: ``cost.model=cnn``).
+SAVABLE_FAMILIES: tuple[str, ...] = (
+    "mean", "linear", "linear_lengths", "linear_geom", "gbt", "gbt_geom",
+)  # fmt: skip
+
+
+def model_from_dict(name: str, state: dict[str, Any], cfg: FamilyConfig | None = None) -> Any:
+    """A fitted model of family ``name`` from its :meth:`to_dict` state.
+
+    Raises:
+        ValueError: Not a savable family, or a state that does not fit it.
+    """
+    if name not in SAVABLE_FAMILIES:
+        raise ValueError(f"family '{name}' is not saved as JSON; savable: {SAVABLE_FAMILIES}")
+    try:
+        return make_model(name, cfg).load_state(state)  # type: ignore[attr-defined]
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f"bad {name} model state ({exc})") from exc

@@ -122,15 +122,22 @@ def test_bad_checkpoint_names_the_file_and_the_stage(tmp_path: Path, kind: str) 
 
 
 @pytest.mark.parametrize(
-    "content", ["{not json", '{"format": "namo-linear-removal-time-1", "coef": [1]}']
+    "content",
+    [
+        "{not json",
+        '{"format": "namo-removal-time-model-1", "family": "gbt", "state": {}}',
+        '{"format": "namo-removal-time-model-1", "family": "gbt", "mask_px": 40,'
+        ' "mask_resolution_m": 0.225, "openness_radius_m": 1.0, "max_clearance_m": 3.0,'
+        ' "state": {"lightgbm_model": "not trees"}}',
+    ],
 )
-def test_bad_linear_model_names_the_file_and_the_stage(tmp_path: Path, content: str) -> None:
-    model = tmp_path / "costs" / "removal_model.json"
+def test_bad_feature_model_names_the_file_and_the_stage(tmp_path: Path, content: str) -> None:
+    model = tmp_path / "costs" / "removal_model_gbt.json"
     model.parent.mkdir(parents=True)
     model.write_text(content)
     before = files_under(tmp_path)
     result = invoke(tmp_path, "run", "--scene", "e", "--strategy", "ours")
     assert result.exit_code == 2, result.output
-    one_error_line(result.output, "removal_model.json is unreadable")
+    one_error_line(result.output, "removal_model_gbt.json is unreadable")
     assert "run `namo train-cost`" in result.output
     assert files_under(tmp_path) == before

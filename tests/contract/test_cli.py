@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -126,3 +127,32 @@ def test_train_decision_rejects_a_bad_budget_in_one_line(tmp_path: Path) -> None
     with pytest.raises(NamoInputError, match="at least 1"):
         train_decision.run(Params(), tmp_path, steps=0)
     assert not (tmp_path / "decision").exists()
+
+
+RUN_OURS = ("run", "--scene", "e", "--strategy", "ours")
+
+
+def test_a_bad_tree_model_fails_in_one_line(tmp_path: Path) -> None:
+    """LightGBM's C parser prints its own [Fatal] line; the terminal sees only namo's."""
+    model = tmp_path / "a" / "costs" / "removal_model_gbt.json"
+    model.parent.mkdir(parents=True)
+    state = {"lightgbm_model": "not trees"}
+    window = {"mask_px": 40, "mask_resolution_m": 0.225}
+    features = {"openness_radius_m": 1.0, "max_clearance_m": 3.0}
+    model.write_text(
+        json.dumps(
+            {"format": "namo-removal-time-model-1", "family": "gbt", "state": state}
+            | window
+            | features
+        )
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "namo_cli.cli", "--artifacts", str(tmp_path / "a"), *RUN_OURS],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "removal_model_gbt.json is unreadable" in lines[0], lines
