@@ -50,6 +50,9 @@ stock:                        # stock-region proposal (III-B)
   sampling_n: 50
   rl_config: improved         # the trained configuration `rl` loads: paper | improved
   min_start_goal_m: 2.5       # situations drawn anywhere on a map: start-goal distance
+  known_space: true           # no visible stock pose: propose in known free space out of view
+  unseen_occupied_p: 0.2      # P(unseen movable) on a wholly unseen stock envelope
+  unseen_revisit_s: 10.0      # time lost when it is occupied [s]; penalty = p x unseen share x this
 
 train_stock:                  # stage train-stock (appendix B; PPO of SB3 / sb3-contrib)
   configs: [paper, improved]  # artifacts/stock/<config>/policy_{scost,noscost}.zip

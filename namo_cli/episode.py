@@ -32,12 +32,13 @@ from namo_cli.geometry.social import social_cost_map
 from namo_cli.params import Params
 from namo_cli.platforms.base import Platform
 from namo_cli.platforms.tiers import tier_spec
-from namo_cli.removal.types import RemovalOutcome
+from namo_cli.removal.types import PULL_CLEARANCE_M, RemovalOutcome
 from namo_cli.scenes.raster import SceneGrid, rasterize_scene
 from namo_cli.scenes.scenarios import draw_start_goal, episode_rng
 from namo_cli.scenes.scene import Scene
 from namo_cli.sim.lidar import LidarScan, detect_boxes
 from namo_cli.sim.world import World
+from namo_cli.stock.known_space import KnownSpaceSearch, StockWatch
 from namo_cli.stock.proposers import StockProposer
 from namo_cli.strategies import Strategy, StrategyContext
 from namo_cli.timing import PlanningClock
@@ -111,6 +112,7 @@ class _State:
     times: list[float] = field(default_factory=list)
     box_tracks: dict[str, list[list[float]]] = field(default_factory=dict)
     paths: list[dict[str, Any]] = field(default_factory=list)
+    excluded_stock: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
 
 
 class EpisodeRunner:
@@ -187,10 +189,23 @@ class EpisodeRunner:
             belief = dataclasses.replace(belief, margin_m=belief.margin_m + extra)
         own, clock, platform = self.s.belief, self.s.clock, self.platform
 
-        def plan_removal(box: KnownBox, stock_xy: tuple[float, float]) -> Any:
-            # On the robot's own map, as the removal will be executed (see _remove).
-            return platform.plan_removal(own, own.boxes[box.name], stock_xy, clock, self.goal)
+        plans: dict[tuple[str, float, float], Any] = {}
 
+        def plan_removal(box: KnownBox, stock_xy: tuple[float, float]) -> Any:
+            # On the robot's own map, as the removal will be executed (see _remove); once
+            # per pose (the known-space search plans the pose it accepts, `ours` again).
+            key = (box.name, float(stock_xy[0]), float(stock_xy[1]))
+            if key not in plans:
+                plans[key] = platform.plan_removal(
+                    own, own.boxes[box.name], stock_xy, clock, self.goal
+                )
+            return plans[key]
+
+        known_space = None
+        if p.stock.known_space:
+            known_space = KnownSpaceSearch.for_proposer(
+                self.proposer, p.stock.unseen_occupied_p, p.stock.unseen_revisit_s, PULL_CLEARANCE_M
+            )
         return StrategyContext(
             belief,
             clock,
@@ -203,6 +218,9 @@ class EpisodeRunner:
                 path.length_m, self.spec.cells_to_world(path.cells)
             ),
             plan_removal=plan_removal,
+            known_space=known_space,
+            excluded_stock={n: tuple(xy) for n, xy in self.s.excluded_stock.items()},
+            scan=self._last_scan,
         )
 
     def snapshot(self) -> tuple[Any, _State]:
@@ -278,7 +296,6 @@ class EpisodeRunner:
         path_xy = spec.cells_to_world(self.s.path.cells)
         path_xy[-1] = self.goal
         cells = self.s.path.cells
-        sensing = self.params.sensing
         # The path in force from now on, thinned to every 4th cell (for pictures).
         self.s.paths.append(
             {"t_s": round(self.world.time_s, 4), "xy_m": path_xy[::4].round(3).tolist()}
@@ -287,12 +304,7 @@ class EpisodeRunner:
         def monitor(w: World) -> bool:
             self._sample(w)
             pose, sc = platform.observe()
-            for name in detect_boxes(sc, w, sensing):
-                if name not in belief.boxes and name != _held_name(w):
-                    bx = self.scene.box(name)
-                    belief.boxes[name] = KnownBox(
-                        name, platform.box_estimate(name), (bx.size_x_m, bx.size_y_m)
-                    )
+            self._note_boxes(sc, w)
             # Is a box not yet decided about on the part of the path still ahead?
             here = np.array(spec.world_to_cell(pose[0], pose[1]))
             k = int(np.argmin(np.abs(cells - here).sum(axis=1)))
@@ -305,6 +317,16 @@ class EpisodeRunner:
         return platform.follow(
             path_xy, monitor, self.params.sim.episode_budget_s - self.world.time_s
         )
+
+    def _note_boxes(self, sc: LidarScan, w: World) -> None:
+        """Put every box the scan detects, and the robot does not know yet, in its map."""
+        belief = self.s.belief
+        for name in detect_boxes(sc, w, self.params.sensing):
+            if name not in belief.boxes and name != _held_name(w):
+                bx = self.scene.box(name)
+                belief.boxes[name] = KnownBox(
+                    name, self.platform.box_estimate(name), (bx.size_x_m, bx.size_y_m)
+                )
 
     def _detection(self) -> Detection:
         name, sc = self._blocking, self._last_scan
@@ -337,6 +359,8 @@ class EpisodeRunner:
         }
         if decision.parts:
             entry["estimate_parts"] = dict(decision.parts)
+        if decision.stock is not None and decision.stock.unseen is not None:
+            entry["stock_unseen"] = asdict(decision.stock.unseen)
         s.record.decisions.append(entry)
         if decision.action == "fail":
             self._finish(False, decision.failure or Failure.NO_DETOUR_NO_STOCK, decision.reason)
@@ -361,11 +385,21 @@ class EpisodeRunner:
         planned = decision.plan or platform.plan_removal(
             s.belief, box, stock_xy, s.clock, self.goal
         )
+        unseen = decision.stock.unseen is not None
         if isinstance(planned, str):
-            # Reported, never hidden: the removal cannot be planned; detour instead.
+            # Reported, never hidden: the removal cannot be planned; detour instead (or,
+            # to a pose out of view, decide again without it).
             entry["removal_failure"] = planned
-            self._fall_back(name, detection.robot_xy_m, planned, entry)
+            if unseen:
+                self._revisit(name, stock_xy, f"stock pose unreachable: {planned}", entry)
+            else:
+                self._fall_back(name, detection.robot_xy_m, planned, entry)
             return
+        if unseen:
+            approached = self._approach_unseen(box, stock_xy, planned, entry)
+            if approached is None:
+                return
+            planned = approached
         outcome = platform.execute_removal(
             s.belief,
             box,
@@ -427,6 +461,75 @@ class EpisodeRunner:
             return
         entry["removal_failure"] = outcome.reason
         self._fall_back(name, (rx, ry), outcome.reason, entry)
+
+    def _approach_unseen(
+        self, box: KnownBox, stock_xy: tuple[float, float], planned: Any, entry: dict[str, Any]
+    ) -> Any:
+        """Walk to the grasp of a removal to a stock pose out of view, scanning; the plan
+        from there, or None when the pose was revisited away (or the episode ended).
+
+        The robot stops as soon as the pose, or the pull's way to it, is seen taken
+        (:class:`~namo_cli.stock.known_space.StockWatch`: a revisit); at the grasp it
+        plans the removal again from where it stands (unreachable, or the new pull's way
+        seen taken: a revisit).
+        """
+        s, platform, name = self.s, self.platform, box.name
+        watch = StockWatch(s.belief, box, stock_xy, planned.pull.box_poses, PULL_CLEARANCE_M)
+        seen: list[str] = []
+        last: list[LidarScan] = []
+
+        def look(w: World) -> bool:
+            _, sc = platform.observe()
+            last[:] = [sc]
+            self._note_boxes(sc, w)
+            taken = watch.taken_by(sc)
+            if taken is not None:
+                seen.append(taken)
+            return taken is not None
+
+        def monitor(w: World) -> bool:
+            self._sample(w)
+            return look(w)
+
+        if not look(self.world):
+            reason = platform.follow(
+                planned.nav_xy, monitor, self.params.sim.episode_budget_s - self.world.time_s
+            )
+            if reason == "budget":
+                self._finish(False, Failure.BUDGET, "approach to an unseen stock pose")
+                return None
+            look(self.world)
+        if not seen:
+            planned = platform.plan_removal(
+                s.belief, s.belief.boxes[name], stock_xy, s.clock, self.goal
+            )
+            if isinstance(planned, str):
+                entry["removal_failure"] = planned
+                self._revisit(name, stock_xy, f"stock pose unreachable: {planned}", entry)
+                return None
+            # The pull planned from the grasp may sweep elsewhere: watch its way too.
+            again = StockWatch(s.belief, box, stock_xy, planned.pull.box_poses, PULL_CLEARANCE_M)
+            taken = again.taken_by(last[0])
+            if taken is None:
+                return planned
+            seen.append(taken)
+        self._revisit(name, stock_xy, f"stock pose taken: {seen[0]} on it or its way", entry)
+        return None
+
+    def _revisit(
+        self, name: str, stock_xy: tuple[float, float], why: str, entry: dict[str, Any]
+    ) -> None:
+        """Give up a stock pose out of view: box ``name`` is undecided again (detected and
+        decided anew from here), and no proposal for it comes near that pose again."""
+        s = self.s
+        s.excluded_stock.setdefault(name, []).append(stock_xy)
+        s.belief.avoid.discard(name)
+        entry["revisit"] = why
+        x, y, _ = self.platform.pose()
+        with s.clock.measure("global_path"):
+            s.path = s.belief.plan((x, y), self.goal)
+        if s.path is None:
+            self._finish(False, Failure.STUCK_NO_PATH, why)
 
     def _record_removal(
         self, name: str, stock_xy: tuple[float, float], pull_m: float, outcome: RemovalOutcome

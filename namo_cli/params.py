@@ -148,6 +148,23 @@ class StockParams:
     min_start_goal_m: float = _p(
         2.5, "situations drawn anywhere on a map: start and goal at least this far apart [m]", ge=0
     )
+    known_space: bool = _p(
+        True,
+        "when no visible stock pose keeps the way open, propose one in known free space out "
+        "of view (namo_cli.stock.known_space)",
+    )
+    unseen_occupied_p: float = _p(
+        0.2,
+        "probability that a stock envelope wholly out of view holds an unseen movable",
+        ge=0,
+        le=1,
+    )
+    unseen_revisit_s: float = _p(
+        10.0,
+        "time lost when an unseen stock pose proves occupied (approach, decide again) [s]; "
+        "penalty = unseen_occupied_p x unseen share x this",
+        ge=0,
+    )
 
 
 @dataclass(frozen=True)

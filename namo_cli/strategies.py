@@ -19,13 +19,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
-from scipy.ndimage import distance_transform_edt
 
-from namo_cli.belief import Belief, KnownBox
+from namo_cli.belief import Belief, KnownBox, Scan
 from namo_cli.decision import (
     Decision,
     Detection,
@@ -38,6 +37,13 @@ from namo_cli.failures import Failure
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.pathmap import dilated_path
 from namo_cli.removal.types import PULL_CLEARANCE_M
+from namo_cli.stock.known_space import (
+    KnownSpaceSearch,
+    clear_space,
+    excluding,
+    exclusion_radius_m,
+    unseen_parts,
+)
 from namo_cli.stock.proposers import StockProposal, StockProposer
 from namo_cli.stock.situation import StockSituation
 from namo_cli.stock.way_open import WayOpenTest
@@ -65,6 +71,13 @@ class StrategyContext:
             differential drive); length / speed when None.
         plan_removal: Plans removing a box to a stock pose on the platform, from where
             the robot is (the plan, or why none exists); timed in ``clock``.
+        known_space: When set, a detection whose visible space holds no accepted stock
+            pose is proposed one in known free space out of view
+            (:mod:`namo_cli.stock.known_space`); None: visible space only.
+        excluded_stock: Stock centres [m] revisited away, by box name: no proposal
+            comes within :func:`~namo_cli.stock.known_space.exclusion_radius_m` of them.
+        scan: The detection's lidar scan: in known space out of view, the returns the
+            map does not explain mark movables (used by ``known_space`` only).
     """
 
     belief: Belief
@@ -76,6 +89,9 @@ class StrategyContext:
     planning_belief: Belief | None = None
     traverse_s: Callable[[GridPath], float] | None = None
     plan_removal: Callable[[KnownBox, tuple[float, float]], Any] | None = None
+    known_space: KnownSpaceSearch | None = None
+    excluded_stock: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
+    scan: Scan | None = None
 
     def time_along_s(self, path: GridPath | None) -> float:
         """Time to follow ``path`` [s]: the platform's model, else eq. (4)'s length / speed."""
@@ -117,21 +133,47 @@ def way_open_test(detection: Detection, ctx: StrategyContext) -> WayOpenTest:
 
 def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal | None:
     """The configured proposer's stock pose for the detected box (timed): the best one that
-    keeps the way open (:func:`way_open_test`)."""
-    with ctx.clock.measure("stock_proposal"):
+    keeps the way open (:func:`way_open_test`).
+
+    When it finds none and ``ctx.known_space`` is set, the best such pose in known free
+    space out of view, marked ``unseen`` (:mod:`namo_cli.stock.known_space`). Poses
+    revisited away (``ctx.excluded_stock``) are refused by both searches.
+    """
+    clock = ctx.clock
+    nested_s = 0.0
+    with clock.measure("stock_proposal"):
         situation = stock_situation(detection, ctx)
-        return ctx.proposer.propose(situation, way_open_test(detection, ctx))
+        accept = way_open_test(detection, ctx)
+        excluded = ctx.excluded_stock.get(detection.box.name, ())
+        if excluded:
+            accept = excluding(accept, excluded, exclusion_radius_m(detection.box.size_m))
+        stock = ctx.proposer.propose(situation, accept)
+        if stock is None and ctx.known_space is not None:
+            others_s = clock.total_s - clock.components["stock_proposal"]
+            stock = ctx.known_space.propose(
+                situation,
+                ctx.belief,
+                detection.box,
+                detection.goal_xy_m,
+                accept,
+                ctx.plan_removal,
+                excluded,
+                ctx.scan,
+            )
+            # The removal plans it makes are charged (task_plan, motion_plan) once.
+            nested_s = clock.total_s - clock.components["stock_proposal"] - others_s
+    if nested_s:
+        clock.components["stock_proposal"] -= nested_s
+    return stock
 
 
 def stock_situation(detection: Detection, ctx: StrategyContext) -> StockSituation:
     """The stock-region situation of a detection (visibility, dilated path, box)."""
     spec = ctx.belief.spec
-    # A stock pose keeps the pull's clearance from walls and unseen space: a box set
-    # down flush against a wall cannot be pulled there without scraping it.
-    clear = distance_transform_edt(detection.visible) * spec.resolution_m > PULL_CLEARANCE_M
     return StockSituation(
         spec=spec,
-        visible=detection.visible & clear,
+        # The pull's clearance from walls and unseen space (clear_space).
+        visible=clear_space(detection.visible, spec.resolution_m, PULL_CLEARANCE_M),
         # The planner's clearance, not the bare radius: a stock pose that leaves exactly
         # the robot's width would make the planner detour round it.
         path_dilated=dilated_path(
@@ -175,7 +217,7 @@ class RemovalStrategy:
     def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
         stock = propose_stock(detection, ctx)
         if stock is not None:
-            return Decision("remove", "priority removal", stock=stock)
+            return Decision("remove", "priority removal", stock=stock, parts=unseen_parts(stock))
         return bypass_decision(
             plan_detour(detection, ctx),
             ctx.speed_mps,
@@ -240,6 +282,10 @@ class OursStrategy:
                         parts,
                         ctx.traverse_s,
                     )
+            if stock.unseen is not None:
+                # The stated risk of an unseen movable on the pose (stock.known_space).
+                parts.update(unseen_parts(stock))
+                removal_s += stock.unseen.penalty_s
         return choose(bypass_s, removal_s, detour, stock, parts, plan)
 
 

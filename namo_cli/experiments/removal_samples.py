@@ -87,6 +87,10 @@ def sample_rng(seed: int, index: int) -> np.random.Generator:
     return np.random.default_rng([seed, SAMPLE_SALT, index])
 
 
+#: Stock parameters of the known-space search, which removal samples never run.
+KNOWN_SPACE_KEYS: tuple[str, ...] = ("known_space", "unseen_occupied_p", "unseen_revisit_s")
+
+
 def params_hash(params: Params) -> str:
     """Hash of every parameter a sample depends on (not ``n``, ``workers``).
 
@@ -95,6 +99,9 @@ def params_hash(params: Params) -> str:
     d = params.to_dict()
     keys = ["seed", "grid", "robot", "sensing", "social", "sim", "stock", "cost"]
     data = {k: d[k] for k in keys}
+    # A sample's stock pose is always in view (its context has no known-space search).
+    for key in KNOWN_SPACE_KEYS:
+        data["stock"].pop(key, None)
     data["collect_costs"] = {
         k: v for k, v in d["collect_costs"].items() if k not in ("n", "workers")
     }

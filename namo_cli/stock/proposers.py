@@ -38,6 +38,9 @@ class StockProposal:
         checks: Calls of the acceptance test made for this proposal (0 without one).
         fallback: The RL policy's pose was rejected by the acceptance test and this is
             the search proposer's answer instead.
+        unseen: The pose lies (partly) out of view, in known free space
+            (:mod:`namo_cli.stock.known_space`): its share out of view and the stated
+            cost of that; ``None`` for a pose in visible space.
     """
 
     x_m: float
@@ -47,6 +50,21 @@ class StockProposal:
     steps: int
     checks: int = 0
     fallback: bool = False
+    unseen: UnseenStock | None = None
+
+
+@dataclass(frozen=True)
+class UnseenStock:
+    """What is known of a stock pose out of view (:mod:`namo_cli.stock.known_space`).
+
+    Attributes:
+        share: Share of the box's envelope at the pose outside the visible stock space
+            (seen and clear) at the decision, in (0, 1].
+        penalty_s: The expected time the risk of an unseen movable there costs [s].
+    """
+
+    share: float
+    penalty_s: float
 
 
 class StockProposer(Protocol):

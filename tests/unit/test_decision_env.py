@@ -79,9 +79,11 @@ def test_rewards_add_up_to_minus_the_time_after_the_first_detection() -> None:
 
 
 def test_a_failed_episode_pays_the_penalty() -> None:
-    # The alcove corridor: no detour, and its only stock space is out of view.
+    # The alcove corridor without known-space stock poses: no detour, and its only stock
+    # space is out of view.
     cfg = DecisionEnvConfig(scenes=("corridor_alcove_s1_000",), mask_px=0, failure_penalty_s=1e3)
-    rewards, info, _ = _play(DecisionEnv(FAST, config=cfg), REMOVE, seed=0)
+    visible_only = load_params(None, ["sensing.lidar_rays=90", "stock.known_space=false"])
+    rewards, info, _ = _play(DecisionEnv(visible_only, config=cfg), REMOVE, seed=0)
     assert not info["success"]
     assert info["failure_reason"] == Failure.NO_DETOUR_NO_STOCK.value
     assert rewards[-1] < -1e3
