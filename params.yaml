@@ -118,7 +118,7 @@ maps:                         # stage generate-maps
     boxes: 1
 
 cost:                         # removal-time estimator input (III-C, appendix C)
-  model: gbt                  # what `ours` uses: gbt | linear | linear_lengths | linear_geom | gbt_geom | mean | cnn (appendix C)
+  model: linear               # what `ours` uses: linear (ridge) | gbt | linear_lengths | linear_baseline | linear_geom | gbt_geom | mean | cnn (appendix C)
   target: execution_s         # simulated execution time (reproducible); total_s adds wall-clock planning
   mask_px: 40                 # three 40 x 40 masks centred on the robot
   mask_resolution_m: 0.225    # 9 x grid.resolution_m: the window is 9 m, robot, box, stock fit

@@ -310,15 +310,19 @@ class CostParams:
     ~1.8 m beyond it (box footprint included) still fits in the worst direction.
     """
 
-    model: Literal["gbt", "gbt_geom", "linear", "linear_lengths", "linear_geom", "mean", "cnn"] = (
-        _p(
-            "gbt",
-            "the removal-time estimator `ours` uses: gbt (gradient-boosted trees on the planned "
-            "lengths and the geometry; the default, chosen by cross-validation) | linear (ridge on "
-            "the same features) | linear_lengths (a line through the planned lengths) | "
-            "gbt_geom / linear_geom (no motion plan) | mean | cnn (appendix C as printed)",
-        )
-    )
+    model: Literal[
+        "linear", "gbt", "gbt_geom", "linear_lengths", "linear_geom", "linear_baseline",
+        "mean", "cnn",
+    ] = _p(
+        "linear",
+        "the removal-time estimator `ours` uses: linear (ridge on 21 features known before "
+        "acting, planned lengths included; the default: it meets the cross-validation "
+        "targets on both tiers and transfers to the benchmark) | gbt (gradient-boosted trees "
+        "on the same features: best cross-validated on pybullet, biased on Table II's d) | "
+        "linear_lengths (a line through the planned lengths) | linear_baseline (a line "
+        "through stock move and robot-box distance) | gbt_geom / linear_geom (no motion "
+        "plan) | mean | cnn (appendix C as printed)",
+    )  # fmt: skip
     target: Literal["execution_s", "total_s"] = _p(
         "execution_s",
         "what the estimator learns: execution_s (simulated, reproducible; planning enters "

@@ -174,7 +174,9 @@ def run(params: Params, root: Path, epochs: int | None = None) -> dict[str, Any]
 
 
 #: The families every train-cost compares (``cost.model``'s is added when not among them).
-COMPARED: tuple[str, ...] = ("mean", "linear_lengths", "linear", "gbt", "cnn", "cnn_features")
+COMPARED: tuple[str, ...] = (
+    *("mean", "linear_baseline", "linear_lengths", "linear", "gbt", "cnn", "cnn_features"),
+)
 
 
 def _compare_families(

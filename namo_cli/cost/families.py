@@ -9,6 +9,8 @@ Every family learns ``c`` (the removal time [s], e.g. ``total_s``) from the same
 ``mean``            the training mean (the paper's D_avg predictor)
 ``linear``          ridge regression on the standardised features (alpha by
                     leave-one-out among ``ridge_alphas``)
+``linear_baseline`` the same on ``stock_move_m`` and ``robot_box_m`` only: issue 12's
+                    three-parameter line, which already beat the paper's CNN
 ``linear_lengths``  the same on the two planned lengths only (``nav_length_m``,
                     ``pull_length_m``): time = a + b nav + c pull, the fewest parameters
 ``linear_geom``     the same on :data:`~.features.GEOMETRY_FEATURES` only (no motion plan)
@@ -51,6 +53,8 @@ from namo_cli.params import TrainCostParams
 
 #: The planned path lengths, the two inputs of ``linear_lengths``.
 LENGTH_FEATURES: tuple[str, ...] = ("nav_length_m", "pull_length_m")
+#: Issue 12's linear baseline: stock move and robot-to-box distance, no plan, no map.
+BASELINE_FEATURES: tuple[str, ...] = ("stock_move_m", "robot_box_m")
 
 
 class RemovalTimeModel(Protocol):
@@ -435,6 +439,7 @@ def _augment(batch: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
 FAMILIES: dict[str, Callable[[FamilyConfig], RemovalTimeModel]] = {
     "mean": lambda cfg: MeanModel(cfg),
     "linear": lambda cfg: LinearModel(cfg),
+    "linear_baseline": lambda cfg: LinearModel(cfg, BASELINE_FEATURES, "linear_baseline"),
     "linear_lengths": lambda cfg: LinearModel(cfg, LENGTH_FEATURES, "linear_lengths"),
     "linear_geom": lambda cfg: LinearModel(cfg, GEOMETRY_FEATURES, "linear_geom"),
     "gbt": lambda cfg: GbtModel(cfg),
@@ -460,7 +465,7 @@ def make_model(name: str, cfg: FamilyConfig | None = None) -> RemovalTimeModel:
 #: Families the ``ours`` strategy can use from a saved JSON model (the networks are
 #: saved as checkpoints instead: ``cost.model=cnn``).
 SAVABLE_FAMILIES: tuple[str, ...] = (
-    "mean", "linear", "linear_lengths", "linear_geom", "gbt", "gbt_geom",
+    "mean", "linear_baseline", "linear", "linear_lengths", "linear_geom", "gbt", "gbt_geom",
 )  # fmt: skip
 
 

@@ -3,7 +3,7 @@
 At a detection, with the stock pose proposed and (for the families that read them) the
 removal planned, the situation becomes one row of the dataset's columns; its three masks
 and :mod:`~namo_cli.cost.features` give the same features the model was trained on, and
-the fitted family (:mod:`~namo_cli.cost.families`: ``gbt`` by default, ``linear``,
+the fitted family (:mod:`~namo_cli.cost.families`: ``linear`` (ridge) by default, ``gbt``,
 ``linear_lengths``, ``mean``, ...) predicts the removal time [s]: the simulated execution
 time by default (``cost.target``), which two runs of one seed reproduce exactly; planning
 enters the decision as the planning the decision itself measures.

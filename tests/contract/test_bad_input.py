@@ -136,7 +136,9 @@ def test_bad_feature_model_names_the_file_and_the_stage(tmp_path: Path, content:
     model.parent.mkdir(parents=True)
     model.write_text(content)
     before = files_under(tmp_path)
-    result = invoke(tmp_path, "run", "--scene", "e", "--strategy", "ours")
+    result = invoke(
+        tmp_path, "--set", "cost.model=gbt", "run", "--scene", "e", "--strategy", "ours"
+    )
     assert result.exit_code == 2, result.output
     one_error_line(result.output, "removal_model_gbt.json is unreadable")
     assert "run `namo train-cost`" in result.output

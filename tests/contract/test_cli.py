@@ -129,7 +129,7 @@ def test_train_decision_rejects_a_bad_budget_in_one_line(tmp_path: Path) -> None
     assert not (tmp_path / "decision").exists()
 
 
-RUN_OURS = ("run", "--scene", "e", "--strategy", "ours")
+RUN_OURS = ("--set", "cost.model=gbt", "run", "--scene", "e", "--strategy", "ours")
 
 
 def test_a_bad_tree_model_fails_in_one_line(tmp_path: Path) -> None:

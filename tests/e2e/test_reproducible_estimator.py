@@ -28,10 +28,10 @@ def test_two_runs_give_the_same_data_and_figures(tmp_path: Path) -> None:
     b_frame, b = _run(tmp_path / "b")
     keep = [c for c in a_frame.columns if c not in WALL_CLOCK_COLUMNS]
     pd.testing.assert_frame_equal(a_frame[keep], b_frame[keep])
-    assert a["model"] == "gbt" and a["target"] == "execution_s"
+    assert a["model"] == "linear" and a["target"] == "execution_s"
     for key in ("d_abs", "d_avg", "ratio_d_abs_d_avg"):
         assert a[key] == b[key], key
-    for family in ("gbt", "linear", "linear_lengths", "mean"):
+    for family in ("gbt", "linear", "linear_lengths", "linear_baseline", "mean"):
         name = f"removal_model_{family}.json"
         model_a = json.loads((tmp_path / "a" / "costs" / name).read_text())
         model_b = json.loads((tmp_path / "b" / "costs" / name).read_text())
