@@ -286,7 +286,18 @@ class OursStrategy:
                 # The stated risk of an unseen movable on the pose (stock.known_space).
                 parts.update(unseen_parts(stock))
                 removal_s += stock.unseen.penalty_s
+        turn_parts(parts, ctx.speed_mps)
         return choose(bypass_s, removal_s, detour, stock, parts, plan)
+
+
+def turn_parts(parts: dict[str, float], speed_mps: float) -> None:
+    """Add the turn time of the detour and of the rest after a removal [s]: what the
+    platform's traverse time adds to length / speed (turns in place of a differential
+    drive; 0 for the holonomic base)."""
+    for name in ("detour", "rest"):
+        length, time_s = parts.get(f"{name}_length_m"), parts.get(f"{name}_time_s")
+        if length is not None and time_s is not None and math.isfinite(time_s):
+            parts[f"{name}_turn_s"] = max(0.0, time_s - length / speed_mps)
 
 
 def strategy_names() -> tuple[str, ...]:
