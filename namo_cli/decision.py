@@ -111,7 +111,9 @@ def removal_time_s(
     """
     box = detection.box
     drop = drop_off_xy(detection, stock, robot_radius_m)
-    placed = KnownBox(box.name, (stock.x_m, stock.y_m, box.pose[2]), box.size_m)
+    # A turned stock pose (stock.turned) puts the box down turned.
+    yaw = box.pose[2] if stock.yaw_rad is None else stock.yaw_rad
+    placed = KnownBox(box.name, (stock.x_m, stock.y_m, yaw), box.size_m)
     path = belief.with_box(placed).plan(drop, detection.goal_xy_m)
     rest = math.inf if path is None else path.length_m
     rest_time = math.inf if path is None or traverse_s is None else traverse_s(path)

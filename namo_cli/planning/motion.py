@@ -12,8 +12,8 @@ compound footprint on a lattice of ``(heading, row, col)`` states around the box
 
 The goal is the box centre at the stock pose with the box's footprint as proposed, i.e.
 the box turned by a multiple of its symmetry angle (90 degrees for a square box, 180
-otherwise). The planner works in a local window around the box so a plan costs tens of
-milliseconds.
+otherwise), or at the stock yaw a turned pose asks for (:mod:`.turned_pull`). The
+planner works in a local window around the box so a plan costs tens of milliseconds.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from scipy.ndimage import distance_transform_edt
 
 from namo_cli.geometry.astar import heap_pop, heap_push
 from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
+from namo_cli.planning.turned_pull import goal_headings
 
 
 @dataclass(frozen=True)
@@ -219,6 +220,7 @@ def plan_pull(
     nonholonomic: bool = False,
     end_ok: np.ndarray | None = None,
     clearance_m: float = 0.0,
+    stock_yaw_rad: float | None = None,
 ) -> PullPlan | None:
     """Plan the pull of an attached box to its stock pose.
 
@@ -240,6 +242,10 @@ def plan_pull(
             mostly reversing), and turns in place; see :func:`translation_mask`.
         end_ok: Optional ``(H, W) bool`` on ``spec``: cells where the robot may end the
             pull (e.g. those from which it can still reach its goal); anywhere when None.
+        clearance_m: Keep the robot-plus-box footprint this far from obstacles [m].
+        stock_yaw_rad: The box's yaw at the stock pose [rad] (a turned stock pose,
+            :mod:`namo_cli.planning.turned_pull`); None: its own footprint (own yaw, 180
+            degrees, quarter turns of a square box).
 
     Returns:
         The plan, or ``None`` when no collision-free pull exists in the window.
@@ -282,9 +288,8 @@ def plan_pull(
     # The grasp pose touches the box and may graze the discretised c-space: allow it.
     free[0, sr, sc] = True
     square = abs(box_size_m[0] - box_size_m[1]) < 2 * res
-    sym = n_headings // 4 if square else n_headings // 2
     goals = []
-    for k in range(0, n_headings, sym):
+    for k in goal_headings(n_headings, square, box_pose[2], stock_yaw_rad):
         theta = 2.0 * math.pi * k / n_headings
         c, s = math.cos(theta), math.sin(theta)
         gx = stock_xy_m[0] - (c * offset[0] - s * offset[1])

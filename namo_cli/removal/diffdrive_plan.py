@@ -27,6 +27,7 @@ from scipy.ndimage import distance_transform_edt, label
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.params import Params
 from namo_cli.planning.motion import PullPlan, grasp_candidates, plan_pull
+from namo_cli.planning.turned_pull import stock_yaw_of
 from namo_cli.removal.types import RemovalPlan, task_plan_tail
 from namo_cli.timing import PlanningClock
 
@@ -42,8 +43,13 @@ def plan_realistic_removal(
     params: Params,
     clock: PlanningClock,
     goal_xy_m: tuple[float, float] | None = None,
+    stock_yaw_rad: float | None = None,
 ) -> RemovalPlan | str:
     """Plan a removal for the differential drive; the plan, or why none exists.
+
+    ``stock_yaw_rad`` [rad]: the box's yaw at a turned stock pose (by default the one
+    ``stock_xy_m`` carries, :func:`~namo_cli.planning.turned_pull.stock_yaw_of`; None:
+    its own footprint).
 
     ``nav_xy`` of the plan ends at the pre-grasp pose; the docking drive covers the last
     ``realistic.pregrasp_m`` to ``grasp``. With ``goal_xy_m`` the pull must end where
@@ -51,6 +57,8 @@ def plan_realistic_removal(
     pushes the box into a recess ahead of the robot would shut it in). Planning time
     goes to ``clock``.
     """
+    if stock_yaw_rad is None:
+        stock_yaw_rad = stock_yaw_of(stock_xy_m)
     rp = params.realistic
     radius = params.robot.radius_m
     chosen: tuple[tuple[float, float, float], np.ndarray, Any] | None = None
@@ -63,7 +71,9 @@ def plan_realistic_removal(
         spec = belief.spec
         end_ok = None
         if goal_xy_m is not None:
-            end_ok = exit_cells(belief, box, stock_xy_m, goal_xy_m, rp.decision_margin_m / 2)
+            end_ok = exit_cells(
+                belief, box, stock_xy_m, goal_xy_m, rp.decision_margin_m / 2, stock_yaw_rad
+            )
         # Off the face's middle by at most a quarter of the smaller side.
         side = min(box.size_m) / 4.0
         for grasp in grasp_candidates(
@@ -98,6 +108,7 @@ def plan_realistic_removal(
                 radius,
                 nonholonomic=True,
                 end_ok=end_ok,
+                stock_yaw_rad=stock_yaw_rad,
             )
             if pull is None:
                 continue
@@ -121,18 +132,28 @@ def replan_pull(
     params: Params,
     clock: PlanningClock,
     goal_xy_m: tuple[float, float] | None = None,
+    stock_yaw_rad: float | None = None,
 ) -> PullPlan | None:
     """The pull from where robot and box are now (after the load), or None.
+
+    ``stock_yaw_rad``: as for :func:`plan_realistic_removal`.
 
     Loaded, the robot sees the box right in front of its gripper: planning the pull
     again from this estimate (rather than the one the grasp was planned on) puts the box
     down where the stock pose is, not a docking error away.
     """
+    if stock_yaw_rad is None:
+        stock_yaw_rad = stock_yaw_of(stock_xy_m)
     with clock.measure("motion_plan"):
         end_ok = None
         if goal_xy_m is not None:
             end_ok = exit_cells(
-                belief, box, stock_xy_m, goal_xy_m, params.realistic.decision_margin_m / 2
+                belief,
+                box,
+                stock_xy_m,
+                goal_xy_m,
+                params.realistic.decision_margin_m / 2,
+                stock_yaw_rad,
             )
         return plan_pull(
             belief.obstacles(belief.all_except(box.name)),
@@ -145,6 +166,7 @@ def replan_pull(
             params.robot.radius_m,
             nonholonomic=True,
             end_ok=end_ok,
+            stock_yaw_rad=stock_yaw_rad,
         )
 
 
@@ -171,6 +193,7 @@ def exit_cells(
     stock_xy_m: tuple[float, float],
     goal_xy_m: tuple[float, float],
     extra_margin_m: float,
+    stock_yaw_rad: float | None = None,
 ) -> np.ndarray | None:
     """``(H, W) bool``: where the robot may stand after the pull and still reach the goal.
 
@@ -178,11 +201,12 @@ def exit_cells(
     at its stock pose as obstacles, that box grown by ``extra_margin_m`` on each side (it
     will be put down a few cm off), widened by the planner's clearance (the robot stands
     beside the box it just put down); ``None`` when the goal itself is not free (no
-    constraint then).
+    constraint then). ``stock_yaw_rad``: the box's yaw there (None: its own) [rad].
     """
     spec = belief.spec
+    yaw = box.pose[2] if stock_yaw_rad is None else stock_yaw_rad
     grown = (box.size_m[0] + 2.0 * extra_margin_m, box.size_m[1] + 2.0 * extra_margin_m)
-    placed = KnownBox(box.name, (stock_xy_m[0], stock_xy_m[1], box.pose[2]), grown)
+    placed = KnownBox(box.name, (stock_xy_m[0], stock_xy_m[1], yaw), grown)
     margin = belief.margin_m
     trial = belief.with_box(placed)
     free = trial.free(trial.avoid)

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.params import Params
 from namo_cli.planning.motion import grasp_candidates, plan_pull
+from namo_cli.planning.turned_pull import stock_yaw_of
 from namo_cli.removal.types import PULL_CLEARANCE_M, RemovalOutcome, RemovalPlan, task_plan_tail
 from namo_cli.sim.follower import follow_path
 from namo_cli.sim.pose_follower import follow_pose_path
@@ -33,11 +34,17 @@ def plan_box_removal(
     stock_xy_m: tuple[float, float],
     params: Params,
     clock: PlanningClock,
+    stock_yaw_rad: float | None = None,
 ) -> RemovalPlan | str:
     """Plan a removal; return the plan, or the reason none exists.
 
-    Planning time goes to ``clock`` (``task_plan`` and ``motion_plan``).
+    ``stock_yaw_rad`` [rad] is the box's yaw at a turned stock pose (by default the one
+    ``stock_xy_m`` carries, :func:`~namo_cli.planning.turned_pull.stock_yaw_of`; None:
+    the box keeps its footprint). Planning time goes to ``clock`` (``task_plan`` and
+    ``motion_plan``).
     """
+    if stock_yaw_rad is None:
+        stock_yaw_rad = stock_yaw_of(stock_xy_m)
     candidates = grasp_candidates(
         box.pose, box.size_m, robot_xy_m, params.robot.radius_m, params.sim.grasp_standoff_m
     )
@@ -65,6 +72,7 @@ def plan_box_removal(
                     stock_xy_m,
                     params.robot.radius_m,
                     clearance_m=clearance,
+                    stock_yaw_rad=stock_yaw_rad,
                 )
                 if pull is not None:
                     break
@@ -78,7 +86,7 @@ def plan_box_removal(
     assert nav is not None and pull is not None
     nav_xy = belief.spec.cells_to_world(nav.cells)
     nav_xy[-1] = grasp[:2]
-    return RemovalPlan(grasp=grasp, nav_xy=nav_xy, pull=pull, task=task)
+    return RemovalPlan(grasp=grasp, nav_xy=nav_xy, pull=pull, task=task, pull_clearance_m=clearance)
 
 
 def execute_removal(

@@ -32,12 +32,15 @@ class RemovalPlan:
             differential drive, which docks the last part straight in) [m].
         pull: The pull path of robot and box.
         task: The task plan.
+        pull_clearance_m: The clearance the pull keeps from obstacles [m]: 0 for a flush
+            pull (it may scrape); None for a planner without a clearance rule.
     """
 
     grasp: tuple[float, float, float]
     nav_xy: np.ndarray
     pull: PullPlan
     task: TaskPlan
+    pull_clearance_m: float | None = None
 
 
 @dataclass

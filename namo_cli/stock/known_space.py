@@ -26,6 +26,16 @@ behind the box it put down. So a pose is accepted only when the removal can be p
 and the way is open from where its pull really ends, also with the box put down a few cm
 off (:class:`PulledOpen`).
 
+**Turned.** A square box: the search above, nothing more. A non-square box may also be
+stored turned a quarter (:mod:`namo_cli.stock.turned`: it enters an alcove shallower than
+robot + standoff + box only sideways), and a flush pull (no clearance kept, the simple
+tier's last resort) scrapes where no one sees it and sticks (measured: the 180-degree
+turn of ``corridor_alcove_001``). So, in order, the first accepted of: own footprint with
+a clearance pull; turned with a clearance pull; own footprint, flush pull allowed (the
+pose the search above gave before turned poses existed); turned, flush allowed. The
+order is the same for every detection; square boxes (every paper scene) never reach a
+turned pose.
+
 **Cost.** An unseen pose may hold a movable. The risk is priced as an expected time::
 
     penalty_s = unseen_occupied_p * share * unseen_revisit_s
@@ -55,7 +65,6 @@ A movable first seen during the pull is not watched for (the platform's recovery
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -65,42 +74,43 @@ from scipy.ndimage import distance_transform_edt
 
 from namo_cli.belief import Belief, KnownBox, Scan
 from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
+from namo_cli.planning.turned_pull import stock_yaw_of
 from namo_cli.stock.proposers import SearchProposer, StockProposal, StockProposer, UnseenStock
+from namo_cli.stock.pulled_open import (
+    PUT_DOWN_SLACK_M,
+    Excluding,
+    PulledOpen,
+    excluding,
+    exclusion_radius_m,
+)
 from namo_cli.stock.situation import StockSituation
-from namo_cli.stock.way_open import Acceptance, AcceptBudget, WayOpenTest
+from namo_cli.stock.turned import is_square, propose_turned
+from namo_cli.stock.way_open import Acceptance, AcceptBudget
+
+__all__ = [
+    "PUT_DOWN_SLACK_M",
+    "Excluding",
+    "KnownSpaceSearch",
+    "KnownSpaceSituation",
+    "PulledOpen",
+    "StockWatch",
+    "clear_space",
+    "excluding",
+    "exclusion_radius_m",
+    "unmapped_space",
+    "unseen_parts",
+]
 
 XY = tuple[float, float]
 #: The pull's clearance [m]: ``namo_cli.removal.types.PULL_CLEARANCE_M`` is a layer up
 #: (the strategies pass theirs; a unit test holds the two equal).
 PULL_CLEARANCE_M = 0.03
-#: How far off its stock pose a pulled box may come to rest [m]: measured on the
-#: development layouts corridor_alcove_s9_000-059 (53 removals), median 1.9 cm, 90 %
-#: 2.2 cm, at most 3.0 cm; a pose out of view keeps the way open with the box this far off.
-PUT_DOWN_SLACK_M = 0.03
 
 
 def clear_space(space: np.ndarray, resolution_m: float, clearance_m: float) -> np.ndarray:
     """``(H, W) bool`` the cells of ``space`` more than ``clearance_m`` [m] from its outside
     (a box set down flush against a wall cannot be pulled there without scraping it)."""
     return space & (distance_transform_edt(space) * resolution_m > clearance_m)
-
-
-def exclusion_radius_m(box_size_m: tuple[float, float]) -> float:
-    """A pose revisited away excludes every pose within this of it [m]: half the box's
-    diagonal, so a pose that shares most of its envelope is not tried again."""
-    return math.hypot(*box_size_m) / 2.0
-
-
-def excluding(accept: Acceptance, excluded: Sequence[XY], radius_m: float) -> Acceptance:
-    """``accept``, refusing (untested) every pose within ``radius_m`` of an ``excluded`` one."""
-    pts = np.asarray(excluded, dtype=float).reshape(-1, 2)
-
-    def test(xy: XY) -> bool:
-        if pts.size and (np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) <= radius_m).any():
-            return False
-        return accept(xy)
-
-    return test
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,12 +182,17 @@ class KnownSpaceSearch:
         occupied_p: Probability that a wholly unseen envelope holds a movable.
         revisit_s: Time lost when it does [s].
         clearance_m: The pull's clearance [m], kept from walls and known boxes.
+        prefer_clearance: For a non-square box, a turned pose with a clearance pull goes
+            before an own-footprint pose only a flush pull reaches (module docstring,
+            **Turned**); False: turned poses only when no own-footprint pose is accepted
+            at all.
     """
 
     search: SearchProposer = field(default_factory=SearchProposer)
     occupied_p: float = 0.2
     revisit_s: float = 10.0
     clearance_m: float = PULL_CLEARANCE_M
+    prefer_clearance: bool = True
 
     @classmethod
     def for_proposer(
@@ -247,55 +262,40 @@ class KnownSpaceSearch:
             excluded=tuple(excluded),
             exclude_m=exclusion_radius_m(situation.box_size_m),
         )
-        test = accept
-        if plan_removal is not None:
-            test = PulledOpen(accept, plan_removal, belief, box, goal_xy_m)
-        stock = self.search.propose(known, test)
-        if stock is None:
-            return None
-        share = known.unseen_share(situation.spec.world_to_cell(stock.x_m, stock.y_m))
-        return replace(stock, unseen=UnseenStock(share, self.penalty_s(share)))
+        res = situation.spec.resolution_m
 
+        def own(flush_ok: bool) -> StockProposal | None:
+            test = accept
+            if plan_removal is not None:
+                test = PulledOpen(accept, plan_removal, belief, box, goal_xy_m, flush_ok=flush_ok)
+            stock = self.search.propose(known, test)
+            if stock is None:
+                return None
+            share = known.unseen_share(situation.spec.world_to_cell(stock.x_m, stock.y_m))
+            return replace(stock, unseen=UnseenStock(share, self.penalty_s(share)))
 
-@dataclass(eq=False)
-class PulledOpen:
-    """``accept(xy)``, the removal there can be planned, and with the box put down at
-    ``xy``, or :data:`PUT_DOWN_SLACK_M` off it along either axis, the planner still finds
-    a path to the goal from where the pull really ends (one removal plan per pose that
-    passes ``accept``: module docstring, **Where**).
-
-    Attributes:
-        accept: The way-open test (with exclusions).
-        plan_removal: Stock centre -> the removal plan, or why none exists.
-        belief: The map the strategies plan with.
-        box: The detected box.
-        goal_xy_m: The goal [m].
-    """
-
-    accept: Acceptance
-    plan_removal: Callable[[KnownBox, XY], Any]
-    belief: Belief
-    box: KnownBox
-    goal_xy_m: XY
-
-    def __post_init__(self) -> None:
-        self._end: XY = (0.0, 0.0)
-        self._from_end = WayOpenTest(self.belief, self.box, self.goal_xy_m, lambda xy: self._end)
-
-    def __call__(self, xy: XY) -> bool:
-        if not self.accept(xy):
-            return False
-        plan = self.plan_removal(self.box, xy)
-        if isinstance(plan, str):
-            return False
-        end = plan.pull.robot_poses[-1]
-        self._end = (float(end[0]), float(end[1]))
-        # The box ends where physics leaves it, a few cm off: the way must stay open then.
-        d = PUT_DOWN_SLACK_M
-        return all(
-            self._from_end.plan((xy[0] + dx, xy[1] + dy)) is not None
-            for dx, dy in ((0.0, 0.0), (d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d))
-        )
+        if plan_removal is None or is_square(box.size_m, res):
+            # Every footprint of a square box is its own: nothing to turn.
+            return own(True)
+        # A non-square box (module docstring, **Turned**): a pull that keeps its
+        # clearance first, by its own footprint, then turned a quarter; one that is flush
+        # (out of view it may scrape a wall and stick) only when neither has one.
+        for flush_ok in (False, True) if self.prefer_clearance else (True,):
+            stock = own(flush_ok) or propose_turned(
+                self.search,
+                situation,
+                known.visible,
+                belief,
+                box,
+                goal_xy_m,
+                accept,
+                plan_removal,
+                self.penalty_s,
+                flush_ok,
+            )
+            if stock is not None:
+                return stock
+        return None
 
 
 def unseen_parts(stock: StockProposal | None) -> dict[str, float]:
@@ -374,7 +374,8 @@ class StockWatch:
     def __post_init__(self) -> None:
         spec, size = self.belief.spec, self.box.size_m
         grown = (size[0] + 2 * self.clearance_m, size[1] + 2 * self.clearance_m)
-        poses = [(*self.stock_xy_m, self.box.pose[2])]
+        yaw = stock_yaw_of(self.stock_xy_m)
+        poses = [(*self.stock_xy_m, self.box.pose[2] if yaw is None else yaw)]
         if self.box_poses is not None and len(self.box_poses):
             # Every few cm of the pull: the footprints overlap, the sweep is covered.
             step = max(int(round(0.1 / spec.resolution_m)), 1)

@@ -31,7 +31,8 @@ class StockProposal:
     """A proposed stock pose.
 
     Attributes:
-        x_m, y_m: Box centre at the stock pose [m] (yaw unchanged).
+        x_m, y_m: Box centre at the stock pose [m]; for a turned pose ``x_m`` carries
+            the yaw to the removal planners (:mod:`namo_cli.planning.turned_pull`).
         move_m: Distance from the box's initial centre [m] (AMD's summand).
         social_cost: Social cost at the stock pose, in [0, 1] (ASC's summand).
         steps: Policy steps taken (RL) or candidates examined (search, sampling).
@@ -41,6 +42,8 @@ class StockProposal:
         unseen: The pose lies (partly) out of view, in known free space
             (:mod:`namo_cli.stock.known_space`): its share out of view and the stated
             cost of that; ``None`` for a pose in visible space.
+        yaw_rad: The box's yaw at the stock pose [rad] when it is turned (a quarter turn,
+            :mod:`namo_cli.stock.turned`); ``None``: its own yaw (the footprint kept).
     """
 
     x_m: float
@@ -51,6 +54,7 @@ class StockProposal:
     checks: int = 0
     fallback: bool = False
     unseen: UnseenStock | None = None
+    yaw_rad: float | None = None
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ or unreachable."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
@@ -75,3 +76,21 @@ def test_an_unreachable_alcove_makes_the_robot_decide_again(monkeypatch) -> None
     assert rec.decisions[0]["revisit"] == "stock pose unreachable: no_pull_path"
     assert rec.decisions[-1]["action"] == "fail"  # no plan anywhere now: no stock pose
     assert rec.failure_reason == "no_detour_no_stock"
+
+
+#: A development layout whose box is not square: it enters the alcove only turned a quarter.
+NON_SQUARE = "corridor_alcove_s9_001"
+
+
+def test_a_non_square_box_goes_into_the_alcove_turned_a_quarter() -> None:
+    scene = resolve_scene(NON_SQUARE)
+    (box,) = scene.boxes
+    assert abs(box.size_x_m - box.size_y_m) > 0.05  # the pull may not turn it freely
+    rec = episode(scene)
+    assert rec.success, (rec.failure_reason, rec.failure_detail)
+    assert rec.decisions[0]["action"] == "remove" and "stock_unseen" in rec.decisions[0]
+    x0, y0, x1, y1 = scene.properties["alcove"]
+    fx, fy, fyaw = rec.boxes_final["box1"]
+    assert x0 - 0.1 < fx < x1 + 0.1 and y0 - 0.1 < fy < y1 + 0.1
+    # Turned by about a quarter (either way) from where it stood.
+    assert abs(math.sin(fyaw - box.yaw_rad)) > 0.9
