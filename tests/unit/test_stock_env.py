@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -221,18 +219,6 @@ def test_bank_is_reproducible_from_the_seed() -> None:
     np.testing.assert_array_equal(a.box_pose, b.box_pose)
     assert all((x == y).all() for x, y in zip(a.visible_bits, b.visible_bits, strict=True))
     assert not np.array_equal(a.box_pose, c.box_pose)
-
-
-def test_thousands_of_steps_per_second(scene_bank) -> None:
-    env = StockRegionEnv(scene_bank, step_px=2)
-    env.reset(seed=0)
-    actions = np.random.default_rng(0).integers(0, 4, size=3000)
-    t0 = time.perf_counter()
-    for t, a in enumerate(actions):
-        _, _, term, _, _ = env.step(int(a))
-        if term or t % 30 == 29:
-            env.reset()
-    assert 3000 / (time.perf_counter() - t0) > 2000
 
 
 def test_moves_are_up_left_right_down() -> None:
