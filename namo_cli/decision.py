@@ -95,7 +95,6 @@ def removal_time_s(
     speed_mps: float,
     parts: dict[str, float] | None = None,
     traverse_s: Any = None,
-    plan: Any = None,
 ) -> float:
     """Eq. (5): predicted removal time + the rest of the way from the drop-off [s].
 
@@ -104,28 +103,17 @@ def removal_time_s(
     detour when given (turns of a differential drive), else length / speed. ``parts``,
     when given, receives the terms.
 
-    The rest is the shortest path from where the robot stands after unloading to the goal
-    with the box at its stock pose. With the removal's ``plan`` (a ``RemovalPlan``, which
-    the removal then executes), that is where its pull leaves robot and box (the last of
-    ``plan.pull.robot_poses`` and ``box_poses``); without, :func:`drop_off_xy` and the
-    stock pose at the box's yaw (the proposal's, when it turns the box). When no grid plan
+    The rest is the shortest path from where the robot stands after unloading
+    (:func:`drop_off_xy`) to the goal with the box at its stock pose; when no grid plan
     squeezes past the stored box (the translated drop-off can land beyond a wall when the
     pull turns, and the proposer's test may say it fits where the grid does not), the rest
     of the current path from the box on.
     """
     box = detection.box
-    pull = getattr(plan, "pull", None)
-    if pull is not None and len(pull.robot_poses):
-        # Where the planned pull ends, which can differ from the translated grasp when it
-        # turns: the estimate then plans the rest from where the executed removal will be.
-        drop = (float(pull.robot_poses[-1][0]), float(pull.robot_poses[-1][1]))
-        bx, by, byaw = (float(v) for v in pull.box_poses[-1])
-        placed = KnownBox(box.name, (bx, by, byaw), box.size_m)
-    else:
-        drop = drop_off_xy(detection, stock, robot_radius_m)
-        # A turned stock pose (stock.turned) puts the box down turned.
-        yaw = box.pose[2] if stock.yaw_rad is None else stock.yaw_rad
-        placed = KnownBox(box.name, (stock.x_m, stock.y_m, yaw), box.size_m)
+    drop = drop_off_xy(detection, stock, robot_radius_m)
+    # A turned stock pose (stock.turned) puts the box down turned.
+    yaw = box.pose[2] if stock.yaw_rad is None else stock.yaw_rad
+    placed = KnownBox(box.name, (stock.x_m, stock.y_m, yaw), box.size_m)
     path = belief.with_box(placed).plan(drop, detection.goal_xy_m)
     rest = math.inf if path is None else path.length_m
     rest_time = math.inf if path is None or traverse_s is None else traverse_s(path)

@@ -281,7 +281,6 @@ class OursStrategy:
                         ctx.speed_mps,
                         parts,
                         ctx.traverse_s,
-                        plan,
                     )
             if stock.unseen is not None:
                 # The stated risk of an unseen movable on the pose (stock.known_space).
