@@ -257,7 +257,11 @@ def benchmark(
     ] = None,
     n: Annotated[
         int | None,
-        typer.Option("--n", min=1, help="Episodes per env and strategy (params: benchmark.n)."),
+        typer.Option(
+            "--n",
+            min=1,
+            help="Episodes per env and strategy (params: benchmark.n; 1 for a family set).",
+        ),
     ] = None,
     tier: Annotated[str, typer.Option("--tier", help="simple (Table II) | realistic.")] = "simple",
     workers: Annotated[

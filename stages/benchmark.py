@@ -40,6 +40,7 @@ from namo_cli.params import Params
 from namo_cli.pipeline import code_version, write_meta
 from namo_cli.platforms.tiers import tier_spec
 from namo_cli.progress import progress_bar
+from namo_cli.scenes.families import FAMILIES
 from namo_cli.scenes.registry import expand_scene_sets, resolve_scene
 from namo_cli.tables import failure_counts, failure_notes, summarise, table_markdown
 
@@ -97,6 +98,12 @@ def _load_part(path: Path, phash: str) -> dict[str, Any] | None:
     return data["row"] if data.get("params_hash") == phash else None
 
 
+def draws_per_scene(envs: list[str], default_n: int) -> int:
+    """Draws per scene when ``--n`` is not given: one for a layout-family set (its
+    hundreds of seeded layouts are the sample), else the table's ``default_n``."""
+    return 1 if any(name in FAMILIES for name in envs) else default_n
+
+
 def run(
     params: Params,
     root: Path,
@@ -135,11 +142,11 @@ def run(
         raise NamoInputError(f"unknown executor '{executor}' (known: local, ray)")
     bp = params.benchmark
     default_n, default_envs = spec.benchmark_defaults(bp)
-    n = default_n if n is None else n
-    if n < 1:
-        raise NamoInputError("--n must be at least 1")
     if envs is None:
         envs = ",".join(default_envs)
+    n = draws_per_scene(parse_list(envs, "envs", "scene"), default_n) if n is None else n
+    if n < 1:
+        raise NamoInputError("--n must be at least 1")
     workers = workers if workers is not None else (bp.workers or None)
     # Names are checked by building each strategy below (plug-ins included).
     strategy_list = parse_list(strategies or ",".join(bp.strategies), "strategies", "strategy")
