@@ -52,6 +52,7 @@ import numpy as np
 from namo_cli.artifacts import params_digest
 from namo_cli.belief import Belief, KnownBox, distance_to_box_m
 from namo_cli.cost.dataset import MASK_COLUMNS, empty_row
+from namo_cli.cost.feature_estimator import plan_lengths
 from namo_cli.cost.masks import mask_window, masks_fit, removal_masks
 from namo_cli.decision import Detection
 from namo_cli.errors import SceneError
@@ -398,8 +399,8 @@ class SampleRunner:
             row.update(failure_reason=planned, total_s=row["planning_s"])
             row["wall_s"] = time.perf_counter() - wall0
             return row
-        row["nav_length_m"] = float(np.hypot(*np.diff(planned.nav_xy, axis=0).T).sum())
-        row["pull_length_m"] = planned.pull.length_m
+        # The same lengths the decision-time estimator reads (one definition).
+        row["nav_length_m"], row["pull_length_m"] = plan_lengths(planned)
         assert outcome is not None
         _action_times(row, outcome.actions)
         fx, fy, fyaw = outcome.box_final
