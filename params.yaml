@@ -213,3 +213,15 @@ realistic:                    # the realistic tier (IV-B: Gazebo + Jackal); each
   planning_margin_m: 0.04     # localisation error needs more room than the simple tier's 0.03
   max_replans: 3
   decision_margin_m: 0.04     # stock poses and detours leave this much more room
+
+people:                       # pedestrians, both tiers (issue 15); level none = no one walks
+  level: none                 # none | light | busy
+  light_per_100m2: 3.0        # people per 100 m^2 of free floor
+  busy_per_100m2: 10.0
+  min_count: 1
+  max_count: 40
+  speed_min_mps: 1.0          # desired walking speeds ~ U(1.0, 1.4)
+  speed_max_mps: 1.4
+  radius_m: 0.25
+  spawn_clearance_m: 1.0      # from the robot's start
+  safety_margin_m: 0.15       # the robot (and a carried box) stops short of a person by this gap

@@ -30,6 +30,7 @@ from namo_cli.failures import Failure, failure_of_follow
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.params import Params
+from namo_cli.people.pedestrians import Pedestrians, attach_pedestrians, people_rng
 from namo_cli.platforms.base import Platform
 from namo_cli.platforms.tiers import tier_spec
 from namo_cli.removal.types import PULL_CLEARANCE_M, RemovalOutcome
@@ -590,6 +591,12 @@ class EpisodeRunner:
         record.wall_s = time.perf_counter() - self.wall0
         x, y, _ = world.robot.pose()  # type: ignore[union-attr]
         record.extra.update(self.platform.metrics())
+        if self.params.people.level != "none":
+            people = world.companion
+            record.extra.update(
+                people.metrics() if isinstance(people, Pedestrians) else Pedestrians.no_one()
+            )
+            record.extra["people_held_s"] = world.held_s
         record.extra["goal_error_m"] = math.hypot(x - self.goal[0], y - self.goal[1])
         record.extra["n_replans"] = len(record.extra["replans"])
         s.done = True
@@ -638,6 +645,11 @@ def run_episode(
     clearance = spec.start_clearance(params)
     start, goal = draw_start_goal(scene, grid, clearance, episode_rng(scene.name, seed))
     with spec.build(scene, params, start, seed, gui) as platform:
+        if params.people.level != "none":
+            attach_pedestrians(
+                platform.world, scene, grid, params.people, params.robot.radius_m,
+                params.robot.accel_mps2, start, people_rng(scene.name, seed),
+            )  # fmt: skip
         runner = EpisodeRunner(
             scene, strategy.name, seed, platform, proposer, grid, social_cost, start, goal, tier
         )

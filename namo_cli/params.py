@@ -495,6 +495,47 @@ class RealisticParams:
 
 
 @dataclass(frozen=True)
+class PeopleParams:
+    """Pedestrians (a platform option of both tiers, :mod:`namo_cli.people`): people walk
+    between the scene's waypoints (doors, corridor ends) by the social force model; the
+    robot waits or slows for them and a pull pauses. ``level: none`` leaves every episode
+    exactly as without this section."""
+
+    level: Literal["none", "light", "busy"] = _p(
+        "none", "how many people walk: none, light or busy (the densities below)"
+    )
+    light_per_100m2: float = _p(3.0, "people per 100 m^2 of free floor at 'light'", ge=0)
+    busy_per_100m2: float = _p(10.0, "people per 100 m^2 of free floor at 'busy'", ge=0)
+    min_count: int = _p(1, "at least this many people at light and busy", ge=0)
+    max_count: int = _p(40, "at most this many people", ge=0)
+    speed_min_mps: float = _p(1.0, "slowest desired walking speed [m/s]", gt=0)
+    speed_max_mps: float = _p(1.4, "fastest desired walking speed [m/s]", gt=0)
+    radius_m: float = _p(0.25, "person disc radius [m]", gt=0)
+    spawn_clearance_m: float = _p(
+        1.0, "no one starts closer than this to the robot's start [m]", ge=0
+    )
+    safety_margin_m: float = _p(
+        0.15,
+        "the robot (and a carried box) never moves towards a person closer than this gap "
+        "[m]; it brakes at its acceleration limit to stop short of it",
+        ge=0,
+    )
+
+    def __post_init__(self) -> None:
+        if self.speed_min_mps > self.speed_max_mps:
+            raise ParamsError("people: need speed_min_mps <= speed_max_mps")
+        if self.min_count > self.max_count:
+            raise ParamsError("people: need min_count <= max_count")
+
+    def count(self, free_area_m2: float) -> int:
+        """People at this level on ``free_area_m2`` [m^2] of free floor."""
+        if self.level == "none":
+            return 0
+        density = self.light_per_100m2 if self.level == "light" else self.busy_per_100m2
+        return int(min(self.max_count, max(self.min_count, round(density * free_area_m2 / 100))))
+
+
+@dataclass(frozen=True)
 class Params:
     """All parameters, one section per concern or stage."""
 
@@ -516,6 +557,7 @@ class Params:
     train_cost: TrainCostParams = field(default_factory=TrainCostParams)
     benchmark: BenchmarkParams = field(default_factory=BenchmarkParams)
     realistic: RealisticParams = field(default_factory=RealisticParams)
+    people: PeopleParams = field(default_factory=PeopleParams)
 
     def section(self, name: str) -> Any:
         """A section by name, e.g. ``params.section("robot")``."""

@@ -26,6 +26,7 @@ from namo_cli.experiments.pool import worker_state
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.params import Params
+from namo_cli.people.pedestrians import PEOPLE_COLUMNS
 from namo_cli.platforms.tiers import tier_spec
 from namo_cli.scenes.raster import rasterize_scene
 from namo_cli.scenes.registry import resolve_scene
@@ -97,9 +98,11 @@ def flatten_record(record: dict[str, Any], tier: str) -> dict[str, Any]:
     for key in ("decisions", "removals", "trajectory_xy_m", "boxes_initial", "boxes_final"):
         row[f"{key.removesuffix('_xy_m')}_json"] = json.dumps(json_safe(record[key]))
     row["initial_path_json"] = json.dumps(record["initial_path_xy_m"])
+    extra = record.get("extra") or {}
     extra_columns = tier_spec(tier).extra_columns
+    if "people" in extra:  # a benchmark with pedestrians (people.level light or busy)
+        extra_columns = (*extra_columns, *PEOPLE_COLUMNS)
     if extra_columns:
-        extra = record.get("extra") or {}
         for key in extra_columns:
             value = extra.get(key, math.nan)
             row[key] = float(value) if isinstance(value, (int, float)) else math.nan

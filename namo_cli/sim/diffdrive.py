@@ -104,6 +104,10 @@ class DiffDriveRobot(HolonomicRobot):
         w_exec = omega * b.turn_efficiency * (1.0 + float(ew))
         yaw = self.pose()[2]
         self._send(v_exec * math.cos(yaw), v_exec * math.sin(yaw), w_exec)
+        if self.motion_guard is not None and v_exec != 0.0:
+            # held back: the limiter continues from what the base was allowed to do
+            share = math.hypot(self._last[0], self._last[1]) / abs(v_exec)
+            self._vw = (v * min(share, 1.0), omega if self._last[2] != 0.0 else 0.0)
         return self._vw
 
     def stop(self) -> None:

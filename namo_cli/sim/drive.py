@@ -106,6 +106,7 @@ def drive_path(
     gx, gy = path.end
     window = look + 2.0 * cruise * dt + 0.5
     t0 = world.time_s
+    held0 = world.held_s  # time held back for people is waiting, not being stuck
     next_monitor = monitor_period_s
     seg, s = 0, 0.0
     integral, prev_err = 0.0, None
@@ -129,9 +130,10 @@ def drive_path(
             if monitor(world):
                 reason = "monitor"
                 break
+        moving = elapsed - (world.held_s - held0)
         if left < best_left - 0.02:
-            best_left, best_t = left, elapsed
-        elif elapsed - best_t >= stuck_s:
+            best_left, best_t = left, moving
+        elif moving - best_t >= stuck_s:
             reason = "stuck"
             break
         if elapsed >= budget_s:
@@ -194,6 +196,7 @@ def turn_to(
     ``monitor`` is checked every step; True stops the turn (reason ``monitor``).
     """
     t0 = world.time_s
+    held0 = world.held_s
     best, best_t = math.inf, 0.0
     reason = "budget"
     while True:
@@ -203,9 +206,10 @@ def turn_to(
         if abs(err) <= tolerance_rad:
             reason = "reached"
             break
+        moving = elapsed - (world.held_s - held0)
         if abs(err) < best - 0.01:
-            best, best_t = abs(err), elapsed
-        elif elapsed - best_t >= stuck_s:
+            best, best_t = abs(err), moving
+        elif moving - best_t >= stuck_s:
             reason = "stuck"
             break
         if elapsed >= budget_s:

@@ -181,6 +181,7 @@ def follow_path(
     window = look + 2.0 * cruise * dt + 0.5
 
     t0 = world.time_s
+    held0 = world.held_s  # time held back for people is waiting, not being stuck
     next_monitor = monitor_period_s
     yaw0 = robot.pose()[2]
     seg, s = 0, 0.0
@@ -206,9 +207,10 @@ def follow_path(
             if monitor(world):
                 reason = "monitor"
                 break
+        moving = elapsed - (world.held_s - held0)
         if left < best_left - stuck_progress_m:
-            best_left, best_left_t = left, elapsed
-        elif elapsed - best_left_t >= stuck_s:
+            best_left, best_left_t = left, moving
+        elif moving - best_left_t >= stuck_s:
             reason = "stuck"
             break
         if elapsed >= budget:

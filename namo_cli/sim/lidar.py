@@ -36,7 +36,8 @@ class LidarScan:
         angles_rad: ``(n,) float`` world angle of each ray [rad].
         ranges_m: ``(n,) float`` distance to the first hit from the origin [m];
             ``max_range_m`` where the ray hits nothing.
-        hit_body: ``(n,) int`` body id of the first hit, -1 for none.
+        hit_body: ``(n,) int`` body id of the first hit, -1 for none, :data:`PERSON_HIT`
+            for a person.
         max_range_m: The lidar's range [m].
     """
 
@@ -48,7 +49,7 @@ class LidarScan:
 
     @property
     def hit(self) -> np.ndarray:
-        """``(n,) bool``: the ray hit something within range."""
+        """``(n,) bool``: the ray hit a pybullet body within range (a person is none)."""
         return self.hit_body >= 0
 
     def endpoints(self) -> np.ndarray:
@@ -61,6 +62,10 @@ class LidarScan:
             ],
             axis=1,
         )
+
+
+#: ``hit_body`` of a ray that met a person (not a pybullet body: never a box).
+PERSON_HIT = -2
 
 
 def ray_angles(n: int) -> np.ndarray:
@@ -107,7 +112,36 @@ def scan(
     hit_body = np.fromiter((r[0] for r in results), dtype=np.int64, count=n)
     fraction = np.fromiter((r[2] for r in results), dtype=np.float64, count=n)
     ranges = np.where(hit_body >= 0, fraction * reach, reach)
+    if world.companion is not None:
+        _add_people(ranges, hit_body, x, y, angles, world.companion.sensed_discs())
     return LidarScan((x, y), angles, ranges, hit_body, reach)
+
+
+def _add_people(
+    ranges: np.ndarray,
+    hit_body: np.ndarray,
+    x: float,
+    y: float,
+    angles: np.ndarray,
+    discs: np.ndarray,
+) -> None:
+    """Shorten the rays that meet a person's disc first (in place; body :data:`PERSON_HIT`).
+
+    People are kinematic discs, not pybullet bodies (they must not push the robot or the
+    boxes): the rays meet them analytically, at the scan plane.
+    """
+    if not len(discs):
+        return
+    ux, uy = np.cos(angles)[:, None], np.sin(angles)[:, None]  # (n, 1)
+    dx, dy, r = discs[None, :, 0] - x, discs[None, :, 1] - y, discs[None, :, 2]
+    along = dx * ux + dy * uy  # (n, P): the centre's projection on the ray
+    miss2 = dx * dx + dy * dy - along * along
+    inside = r * r - miss2
+    t = along - np.sqrt(np.maximum(inside, 0.0))
+    t = np.where((inside > 0.0) & (t > 0.0), t, np.inf).min(axis=1)
+    nearer = t < ranges
+    ranges[nearer] = t[nearer]
+    hit_body[nearer] = PERSON_HIT
 
 
 def detect_boxes(lidar: LidarScan, world: World, sensing: SensingParams) -> list[str]:

@@ -73,6 +73,7 @@ def follow_pose_path(
     look = sim_params.lookahead_m
     tol = tolerance_m
     t0 = world.time_s
+    held0 = world.held_s  # time held back for people is waiting, not being stuck
     # The robot reports a wrapped yaw; follow it on the path's (unwrapped) branch.
     yaw_u = float(path[0, 2])
     s_along = 0.0
@@ -101,9 +102,10 @@ def follow_pose_path(
             robot.stop()
             return FollowResult(True, "reached", elapsed, (x, y))
         left = (total - s_along) + left_xy + lever * left_yaw
+        moving = elapsed - (world.held_s - held0)
         if left < best_left - 0.01:
-            best_left, best_t = left, elapsed
-        if elapsed - best_t > stuck_s:
+            best_left, best_t = left, moving
+        if moving - best_t > stuck_s:
             robot.stop()
             return FollowResult(False, "stuck", elapsed, (x, y))
         if elapsed > budget_s:

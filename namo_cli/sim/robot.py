@@ -36,6 +36,10 @@ _JOINTS = [JOINT_X, JOINT_Y, JOINT_YAW]
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
 
+#: ``(vx, vy, wz) -> (vx, vy, wz)``: the world-frame velocity the base may execute.
+MotionGuard = Callable[[float, float, float], tuple[float, float, float]]
+
+
 def wrap_angle(a: float) -> float:
     """An angle wrapped to ``[-pi, pi)`` [rad]."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
@@ -139,6 +143,8 @@ class HolonomicRobot:
                 self.body_id, ground_id, self.link, -1, 0, physicsClientId=client
             )
         self._last = (0.0, 0.0, 0.0)
+        #: Cuts a velocity back before it reaches the motors (people nearby); None = off.
+        self.motion_guard: MotionGuard | None = None
         self._holding: int | None = None
         self._constraint: int | None = None
         self._grip_frame: (
@@ -205,6 +211,8 @@ class HolonomicRobot:
         return self._last
 
     def _send(self, vx: float, vy: float, wz: float) -> None:
+        if self.motion_guard is not None:
+            vx, vy, wz = self.motion_guard(vx, vy, wz)
         force = self.sim.base_max_force_n
         pb.setJointMotorControlArray(
             self.body_id,

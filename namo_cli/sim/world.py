@@ -23,7 +23,7 @@ import sys
 import warnings
 from dataclasses import dataclass
 from types import TracebackType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import pybullet as pb
@@ -45,12 +45,44 @@ _MAX_CHILDREN = 256
 """Boxes per compound body when a real map's cells are built (keeps each body's tree small)."""
 
 
+class Companion(Protocol):
+    """What else lives in the world's time (people walking, :mod:`namo_cli.people`).
+
+    It is advanced before every physics step, saved and restored with the world, and may
+    hold the robot back (the robot's motion guard): the world counts that time apart, so
+    a follower that waits is not taken for stuck.
+    """
+
+    def before_step(self, world: World) -> None:
+        """Advance by one physics step ``world.sim.time_step_s``, the robot as it is now."""
+        ...
+
+    def sensed_discs(self) -> np.ndarray:
+        """``(P, 3)`` rows ``(x [m], y [m], radius [m])`` the lidar sees (the people)."""
+        ...
+
+    @property
+    def holding_robot(self) -> bool:
+        """The robot's last command was cut back (it waits or slows for someone)."""
+        ...
+
+    def snapshot(self) -> Any:
+        """Its state, to pair with :meth:`restore`."""
+        ...
+
+    def restore(self, state: Any) -> None:
+        """Return to a snapshot (it can be restored again)."""
+        ...
+
+
 @dataclass(frozen=True)
 class _Snapshot:
     """What :meth:`World.save_state` keeps beside pybullet's own state."""
 
     steps: int
     robot: RobotSnapshot | None
+    held_steps: int = 0
+    companion: Any = None
 
 
 class World:
@@ -63,6 +95,7 @@ class World:
         static_ids: Body ids of static boxes, walls and map cells.
         box_ids: Scene box name -> body id of each movable box.
         robot: The holonomic robot, once built.
+        companion: People walking in the world, or None (the default: nothing else moves).
     """
 
     def __init__(self, sim: SimParams, gui: bool = False) -> None:
@@ -93,6 +126,8 @@ class World:
         self.box_ids: dict[str, int] = {}
         self._box_names: dict[int, str] = {}
         self.robot: HolonomicRobot | None = None
+        self.companion: Companion | None = None
+        self._held_steps = 0
         pb.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
         pb.setTimeStep(sim.time_step_s, physicsClientId=self.client)
         if mode == pb.GUI:
@@ -247,11 +282,26 @@ class World:
         """Physics steps taken since the world was built."""
         return self._steps
 
+    @property
+    def held_s(self) -> float:
+        """Simulated time during which the companion held the robot back [s] (0 without)."""
+        return self._held_steps * self.sim.time_step_s
+
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` fixed steps of ``sim.time_step_s``."""
+        """Advance the physics by ``n`` fixed steps of ``sim.time_step_s`` (and the
+        companion, when there is one, before each)."""
+        companion = self.companion
+        if companion is None:
+            for _ in range(n):
+                pb.stepSimulation(physicsClientId=self.client)
+            self._steps += n
+            return
         for _ in range(n):
+            if companion.holding_robot:  # the command in force was cut back
+                self._held_steps += 1
+            companion.before_step(self)
             pb.stepSimulation(physicsClientId=self.client)
-        self._steps += n
+            self._steps += 1
 
     def box_pose(self, name: str) -> tuple[float, float, float]:
         """Pose ``(x [m], y [m], yaw [rad])`` of the movable box ``name``."""
@@ -293,7 +343,8 @@ class World:
         """
         state_id = pb.saveState(physicsClientId=self.client)
         robot = self.robot.snapshot() if self.robot is not None else None
-        self._snapshots[state_id] = _Snapshot(self._steps, robot)
+        companion = self.companion.snapshot() if self.companion is not None else None
+        self._snapshots[state_id] = _Snapshot(self._steps, robot, self._held_steps, companion)
         return state_id
 
     def restore_state(self, state_id: int) -> None:
@@ -310,8 +361,11 @@ class World:
             self.robot.release()
         pb.restoreState(stateId=state_id, physicsClientId=self.client)
         self._steps = snap.steps
+        self._held_steps = snap.held_steps
         if self.robot is not None and snap.robot is not None:
             self.robot.restore(snap.robot)
+        if self.companion is not None and snap.companion is not None:
+            self.companion.restore(snap.companion)
 
     def discard_state(self, state_id: int) -> None:
         """Free a saved state's memory."""

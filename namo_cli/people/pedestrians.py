@@ -1,0 +1,289 @@
+"""People walking in a robot's world: the crowd as the world's companion, and the robot's
+motion guard.
+
+:func:`attach_pedestrians` puts a :class:`~namo_cli.people.crowd.Crowd` into a
+:class:`~namo_cli.sim.world.World` (both tiers): the world advances it before every
+physics step and saves and restores it with its own state (so the oracle's branches
+replay the same people), the lidar sees the people as discs, and the robot's velocity
+passes through :meth:`Pedestrians.guard` before it reaches the motors.
+
+What the people see. They route on the static map (they know the building), walking to
+waypoints read off it (doors, corridor ends, junctions: :func:`find_waypoints`). Every
+movable box, where it stands now, and the robot are discs they avoid and never walk into
+(the crowd's non-penetration): so a box left in a corridor is in their way until it is
+moved, and one set down in an alcove is not.
+
+What the robot does (the motion guard, both tiers, every motion: following a path,
+docking, pulling, turning):
+
+* **Stop short.** A velocity that moves the robot's disc, or the carried box's discs,
+  towards a person is capped at ``sqrt(2 a d)``, ``d`` the travel left before the gap
+  would fall below ``people.safety_margin_m`` and ``a`` the robot's acceleration limit:
+  the robot can always stop in time, and it slows smoothly as someone steps into its
+  way. Moving away or sideways is never cut. People then pass around it (their social
+  force), or give up and walk elsewhere after a while, as people do in a doorway that a
+  robot holds.
+* **A pull pauses.** While the robot holds a box, the box's discs count as the
+  robot's, each at its own velocity (the base's plus the turn's ``wz x r``): the whole
+  command is scaled down until none of them moves towards a person closer than the
+  margin allows, so a pull (or a turn with the box) stops rather than sweep the box into
+  someone, and goes on once they have passed. A person beside or behind the box, whom
+  it moves away from, does not stop it (a stricter rule, pausing whenever anyone was
+  within 0.3 m, held a pull in scene A for 250 s while people queued past it).
+
+Time held back is execution time (the paper's total time counts waiting); the world
+counts it apart (:attr:`World.held_s`) so that a follower that waits is not "stuck".
+
+A robot-person contact is a gap below ``-CONTACT_TOLERANCE_M`` between a person and the
+robot or its carried box; :meth:`Pedestrians.metrics` counts them (rising edges, per
+person) and must report zero.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import zlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from namo_cli.errors import SceneError
+from namo_cli.params import PeopleParams
+from namo_cli.people.crowd import Crowd, CrowdConfig, box_discs, surface_gaps
+from namo_cli.people.waypoints import WaypointConfig, find_waypoints
+from namo_cli.scenes.raster import SceneGrid
+from namo_cli.scenes.scene import Scene
+from namo_cli.sim.world import World
+
+#: A person and the robot (or its box) overlapping by more than this touch [m].
+CONTACT_TOLERANCE_M = 1e-3
+#: Columns a benchmark row gains from :meth:`Pedestrians.metrics`.
+PEOPLE_COLUMNS: tuple[str, ...] = (
+    "people",
+    "people_contacts",
+    "people_min_gap_m",
+    "people_held_s",
+    "people_delay_mean_s",
+    "people_trips",
+)
+
+
+def people_rng(scene_name: str, seed: int) -> np.random.Generator:
+    """The people's generator of an episode: its own stream of ``(scene, seed)``, so the
+    start/goal draw and every other draw are the same with and without people."""
+    return np.random.default_rng([seed, zlib.crc32(scene_name.encode()), 0x9E0])
+
+
+@dataclass
+class _State:
+    """The copyable part: the crowd and what was counted."""
+
+    crowd: Crowd
+    touching: set[int] = field(default_factory=set)
+    contacts: int = 0
+    min_gap_m: float = math.inf
+    holding: bool = False
+
+
+class Pedestrians:
+    """The crowd of one world (see the module docstring); build with :func:`attach_pedestrians`."""
+
+    def __init__(
+        self, crowd: Crowd, params: PeopleParams, robot_radius_m: float, accel_mps2: float,
+        box_sizes: dict[str, tuple[float, float]],
+    ) -> None:  # fmt: skip
+        self.params = params
+        self.robot_radius_m = robot_radius_m
+        self.accel_mps2 = accel_mps2
+        self.box_sizes = box_sizes
+        self.s = _State(crowd)
+        self._moving = np.zeros((0, 3))  # robot + carried box discs at the last step
+
+    def install(self, world: World) -> Pedestrians:
+        """Make these people ``world``'s companion and guard its robot; returns self."""
+        assert world.robot is not None
+        world.companion = self
+        world.robot.motion_guard = self.guard
+        return self
+
+    @property
+    def crowd(self) -> Crowd:
+        """The crowd (its state is this object's)."""
+        return self.s.crowd
+
+    # ------------------------------------------------------------------ Companion
+
+    def before_step(self, world: World) -> None:
+        robot = world.robot
+        assert robot is not None
+        dt = world.sim.time_step_s
+        x, y, _, vx, vy, _ = robot.state()
+        held = robot.holding
+        moving = [np.array([[x, y, self.robot_radius_m]])]
+        others = []
+        for name, body in world.box_ids.items():
+            bx, by, byaw = world.box_pose(name)
+            discs = box_discs((bx, by), self.box_sizes[name], byaw)
+            (moving if body == held else others).append(discs)
+        self._moving = np.vstack(moving)
+        extra = np.vstack([self._moving, *others])
+        vel = np.zeros((len(extra), 2))
+        vel[: len(self._moving)] = (vx, vy)
+        crowd = self.s.crowd
+        crowd.step(dt, extra, vel)
+        if crowd.count:
+            gaps = surface_gaps(crowd.positions, crowd.radii, self._moving).min(axis=1)
+            self.s.min_gap_m = min(self.s.min_gap_m, float(gaps.min()))
+            now = set(np.flatnonzero(gaps < -CONTACT_TOLERANCE_M).tolist())
+            self.s.contacts += len(now - self.s.touching)
+            self.s.touching = now
+
+    def sensed_discs(self) -> np.ndarray:
+        crowd = self.s.crowd
+        return np.hstack([crowd.positions, crowd.radii[:, None]])
+
+    @property
+    def holding_robot(self) -> bool:
+        return self.s.holding
+
+    def snapshot(self) -> _State:
+        return copy.deepcopy(self.s)
+
+    def restore(self, state: _State) -> None:
+        self.s = copy.deepcopy(state)
+
+    # ------------------------------------------------------------------ the guard
+
+    def guard(self, vx: float, vy: float, wz: float) -> tuple[float, float, float]:
+        """The robot's velocity, cut back for people (see the module docstring).
+
+        Every moving disc (the robot, the carried box's) moves at the base's velocity
+        plus the turn's ``wz x r``; the command is scaled by the largest factor in [0, 1]
+        from which each of them stops short of the people it moves towards.
+        """
+        self.s.holding = False
+        crowd = self.s.crowd
+        moving = self._moving
+        if not crowd.count or not len(moving) or (vx, vy, wz) == (0.0, 0.0, 0.0):
+            return vx, vy, wz
+        rx = moving[:, 0] - moving[0, 0]
+        ry = moving[:, 1] - moving[0, 1]
+        dvx, dvy = vx - wz * ry, vy + wz * rx  # (M,) each disc's velocity
+        speed = np.hypot(dvx, dvy)
+        people, radii = crowd.positions, crowd.radii
+        margin, accel = self.params.safety_margin_m, self.accel_mps2
+        scale = 1.0
+        for k in np.flatnonzero(speed > 1e-9):
+            cap = _stopping_speed(
+                moving[k : k + 1], people, radii, dvx[k] / speed[k], dvy[k] / speed[k],
+                margin, accel,
+            )  # fmt: skip
+            scale = min(scale, cap / float(speed[k]))
+        if scale >= 1.0:
+            return vx, vy, wz
+        self.s.holding = True
+        return vx * scale, vy * scale, wz * scale
+
+    # ------------------------------------------------------------------ the record
+
+    @staticmethod
+    def no_one() -> dict[str, Any]:
+        """:meth:`metrics` of a scene where no one can walk (fewer than two waypoints)."""
+        return {
+            "people": 0,
+            "people_contacts": 0,
+            "people_min_gap_m": math.nan,
+            "people_delay_mean_s": math.nan,
+            "people_trips": 0,
+        }
+
+    def metrics(self) -> dict[str, Any]:
+        """People count, robot-person contacts, the smallest gap [m], time the robot was
+        held back [s] (set by the caller from the world), the people's mean delay [s]
+        and completed trips."""
+        crowd = self.s.crowd
+        return {
+            "people": crowd.count,
+            "people_contacts": self.s.contacts,
+            "people_min_gap_m": self.s.min_gap_m if crowd.count else math.nan,
+            "people_delay_mean_s": float(crowd.delay_s.mean()) if crowd.count else math.nan,
+            "people_trips": len(crowd.trips),
+        }
+
+
+def _stopping_speed(
+    moving: np.ndarray,
+    people: np.ndarray,
+    radii: np.ndarray,
+    ux: float,
+    uy: float,
+    margin_m: float,
+    accel_mps2: float,
+) -> float:
+    """Largest speed along ``(ux, uy)`` from which every moving disc stops before its gap
+    to a person it moves towards falls below ``margin_m`` [m/s]."""
+    dx = people[:, None, 0] - moving[None, :, 0]  # (P, M)
+    dy = people[:, None, 1] - moving[None, :, 1]
+    along = dx * ux + dy * uy
+    reach = radii[:, None] + moving[None, :, 2] + margin_m
+    lateral2 = dx * dx + dy * dy - along * along
+    ahead = (along > 0.0) & (lateral2 < reach * reach)
+    if not ahead.any():
+        return math.inf
+    travel = along - np.sqrt(np.maximum(reach * reach - lateral2, 0.0))
+    left = float(np.maximum(travel[ahead], 0.0).min())
+    return math.sqrt(2.0 * accel_mps2 * left)
+
+
+def attach_pedestrians(
+    world: World,
+    scene: Scene,
+    grid: SceneGrid,
+    params: PeopleParams,
+    robot_radius_m: float,
+    accel_mps2: float,
+    start_xy_m: tuple[float, float],
+    rng: np.random.Generator,
+) -> Pedestrians | None:
+    """Put ``params.count(free area)`` people into ``world`` and guard its robot.
+
+    Args:
+        world: A built world with its robot.
+        scene: The scene (box sizes).
+        grid: Its raster (static map, boxes).
+        params: The people section; ``level: none`` attaches nothing.
+        robot_radius_m: The platform's robot radius [m].
+        accel_mps2: The platform's braking (acceleration) limit [m/s^2].
+        start_xy_m: The robot's start, kept clear at spawn [m].
+        rng: The people's generator (:func:`people_rng`).
+
+    Returns:
+        The attached pedestrians, or None when no one walks (level none, or a scene with
+        fewer than two waypoints a person can reach: then no one can walk there).
+    """
+    res = grid.spec.resolution_m
+    free_area = float((~grid.static).sum()) * res * res
+    count = params.count(free_area)
+    if count == 0 or world.robot is None:
+        return None
+    try:
+        waypoints = find_waypoints(
+            grid.static, grid.spec, WaypointConfig(radius_m=params.radius_m), rng
+        )
+        config = CrowdConfig(
+            count=count,
+            speed_min_mps=params.speed_min_mps,
+            speed_max_mps=params.speed_max_mps,
+            radius_m=params.radius_m,
+        )
+        avoid = [np.array([[*start_xy_m, robot_radius_m + params.spawn_clearance_m]])]
+        for box in scene.boxes:
+            discs = box_discs((box.x_m, box.y_m), (box.size_x_m, box.size_y_m), box.yaw_rad)
+            avoid.append(discs + np.array([0.0, 0.0, config.spawn_gap_m]))
+        crowd = Crowd.spawn(grid.static, grid.spec, waypoints.xy, config, rng, np.vstack(avoid))
+    except SceneError:
+        return None
+    sizes = {b.name: (b.size_x_m, b.size_y_m) for b in scene.boxes}
+    return Pedestrians(crowd, params, robot_radius_m, accel_mps2, sizes).install(world)

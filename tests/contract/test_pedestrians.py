@@ -1,0 +1,151 @@
+"""People in the robot's world: the motion guard keeps every contact at zero, the world
+saves and restores the crowd, the lidar sees people, and with no one walking nothing
+changes. Scripted encounters (one person, fixed start and goal) on tiny scenes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from namo_cli.params import load_params, with_overrides
+from namo_cli.people.crowd import Crowd, CrowdConfig
+from namo_cli.people.pedestrians import Pedestrians, _stopping_speed, attach_pedestrians
+from namo_cli.scenes.raster import rasterize_scene
+from namo_cli.scenes.scene import MovableBox, Rect, Scene
+from namo_cli.sim.follower import follow_path
+from namo_cli.sim.lidar import PERSON_HIT, scan
+from namo_cli.sim.world import World
+
+P = load_params(None)
+
+
+def _room(width_m: float, length_m: float = 10.0, boxes: tuple[MovableBox, ...] = ()) -> Scene:
+    return Scene(
+        name="people_test",
+        kind="test",
+        width_m=length_m,
+        height_m=width_m,
+        start_region=Rect(0.3, 0.3, 1.0, width_m - 0.3),
+        goal_region=Rect(length_m - 1.0, 0.3, length_m - 0.3, width_m - 0.3),
+        boxes=boxes,
+    )
+
+
+def _walk(
+    scene: Scene,
+    person_from: tuple[float, float],
+    person_to: tuple[float, float],
+    robot_from: tuple[float, float],
+    robot_to: tuple[float, float],
+    budget_s: float = 60.0,
+) -> tuple[str, float, float, Pedestrians]:
+    """One person walking between two points, the robot following a straight path."""
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    crowd = Crowd.spawn(
+        grid.static,
+        grid.spec,
+        np.array([person_from, person_to]),
+        CrowdConfig(count=1),
+        np.random.default_rng(0),
+        starts=np.array([person_from]),
+        first_goals=np.array([1]),
+    )
+    with World.from_scene(scene, P.robot, P.sim, start_pose=(*robot_from, 0.0)) as world:
+        people = Pedestrians(crowd, P.people, P.robot.radius_m, P.robot.accel_mps2, {})
+        people.install(world)
+        assert world.robot is not None
+        path = np.array([robot_from, robot_to])
+        result = follow_path(world, world.robot, path, P.robot, P.sim, budget_s=budget_s)
+        return result.reason, world.time_s, world.held_s, people
+
+
+def test_a_person_crossing_the_path_makes_the_robot_wait_without_contact() -> None:
+    # The person walks back and forth across the robot's line (y = 2) at x = 5.
+    reason, t, held, people = _walk(_room(4.0), (5.0, 0.5), (5.0, 3.5), (1.0, 2.0), (9.2, 2.0))
+    m = people.metrics()
+    assert reason == "reached"
+    assert m["people_contacts"] == 0
+    assert m["people_min_gap_m"] > 0.0
+    assert held > 0.0  # the guard did act: the encounter happened
+    assert t < 8.2 / P.robot.speed_mps + 10.0
+
+
+def test_head_on_in_a_corridor_the_person_passes_and_no_one_touches() -> None:
+    w = 1.6
+    reason, t, held, people = _walk(
+        _room(w), (9.0, w / 2 + 0.07), (0.8, w / 2 - 0.05), (1.0, w / 2), (9.2, w / 2)
+    )
+    assert reason == "reached"
+    assert people.metrics()["people_contacts"] == 0
+    trips = people.crowd.trips
+    assert trips and trips[0].arrived  # the person got through, not round
+    assert held > 0.0  # the robot gave way
+    assert t < 30.0
+
+
+def test_stopping_speed_lets_the_robot_stop_at_the_margin() -> None:
+    moving = np.array([[0.0, 0.0, 0.25]])
+    people, radii = np.array([[2.0, 0.0]]), np.array([0.25])
+    cap = _stopping_speed(moving, people, radii, 1.0, 0.0, 0.15, 1.0)
+    # travel left = 2 - 0.25 - 0.25 - 0.15 = 1.35 m; v = sqrt(2 a d)
+    assert cap == pytest.approx(math.sqrt(2.0 * 1.35))
+    assert _stopping_speed(moving, people, radii, -1.0, 0.0, 0.15, 1.0) == math.inf  # away
+    assert _stopping_speed(moving, people, radii, 0.0, 1.0, 0.15, 1.0) == math.inf  # aside
+    near = np.array([[0.5, 0.0]])
+    assert _stopping_speed(moving, near, radii, 1.0, 0.0, 0.15, 1.0) == 0.0
+
+
+def test_the_world_restores_its_people_and_replays_the_same_walk() -> None:
+    scene = _room(4.0)
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    crowd = Crowd.spawn(
+        grid.static, grid.spec, np.array([[5.0, 0.5], [5.0, 3.5]]), CrowdConfig(count=2),
+        np.random.default_rng(3),
+    )  # fmt: skip
+    with World.from_scene(scene, P.robot, P.sim, start_pose=(1.0, 2.0, 0.0)) as world:
+        people = Pedestrians(crowd, P.people, P.robot.radius_m, P.robot.accel_mps2, {})
+        people.install(world)
+        start = people.crowd.positions
+        snap = world.save_state()
+        world.step(120)
+        first = people.crowd.positions
+        moved = not np.allclose(first, start)
+        world.restore_state(snap)
+        world.step(120)
+        assert moved
+        assert np.array_equal(people.crowd.positions, first)
+        world.discard_state(snap)
+
+
+def test_the_lidar_sees_a_person_and_never_takes_one_for_a_box() -> None:
+    box = MovableBox("b", 7.0, 2.0, 0.4, 0.4)
+    scene = _room(4.0, boxes=(box,))
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    crowd = Crowd.spawn(
+        grid.static, grid.spec, np.array([[3.0, 2.0], [3.0, 3.5]]), CrowdConfig(count=1),
+        np.random.default_rng(0), starts=np.array([[3.0, 2.0]]), first_goals=np.array([1]),
+    )  # fmt: skip
+    with World.from_scene(scene, P.robot, P.sim, start_pose=(1.0, 2.0, 0.0)) as world:
+        Pedestrians(
+            crowd, P.people, P.robot.radius_m, P.robot.accel_mps2, {"b": (0.4, 0.4)}
+        ).install(world)
+        sc = scan(world, (1.0, 2.0, 0.0), P.sensing)
+        east = int(np.argmin(np.abs(sc.angles_rad)))
+        assert sc.hit_body[east] == PERSON_HIT
+        assert sc.ranges_m[east] == pytest.approx(3.0 - 1.0 - 0.25, abs=1e-6)
+        assert not sc.hit[east]
+
+
+def test_level_none_attaches_no_one() -> None:
+    scene = _room(4.0)
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    with World.from_scene(scene, P.robot, P.sim, start_pose=(1.0, 2.0, 0.0)) as world:
+        got = attach_pedestrians(
+            world, scene, grid, P.people, 0.25, 1.0, (1.0, 2.0), np.random.default_rng(0)
+        )
+        assert got is None and world.companion is None
+        assert world.robot is not None and world.robot.motion_guard is None
+    busy = with_overrides(P, ["people.level=busy"]).people
+    assert busy.count(40.0) == 4 and busy.count(1.0) == busy.min_count
