@@ -225,3 +225,16 @@ people:                       # pedestrians, both tiers (issue 15); level none =
   radius_m: 0.25
   spawn_clearance_m: 1.0      # from the robot's start
   safety_margin_m: 0.15       # the robot (and a carried box) stops short of a person by this gap
+
+people_bench:                 # stage people: Table V (beyond the paper) and the stock-pose delay study
+  envs: [a, b, c, d, e, f]
+  levels: [none, light, busy]
+  social: [true, false]       # w scost, w/o scost (bypass only w: it never places a box)
+  strategies: [bypass, removal, ours, oracle]
+  n: 100                      # episodes per scene, level, social setting and strategy
+  tier: simple
+  delay_level: busy           # people walking past each stock pose afterwards
+  delay_duration_s: 120.0
+  delay_warmup_s: 10.0
+  delay_seeds: 3
+  workers: 0

@@ -92,6 +92,7 @@ STAGE_DIRS: dict[str, str] = {
     "train-cost": "costs",
     "benchmark": "benchmark",
     "report": "report",
+    "people": "people",
     "run": "runs",
     "train-decision": "decision",
     "collect-costs-realistic": "costs",

@@ -299,6 +299,34 @@ def benchmark(
     )
 
 
+@app.command("people")
+def people(
+    ctx: typer.Context,
+    envs: Annotated[
+        str | None,
+        typer.Option("--envs", help="Comma-separated scenes (params: people_bench.envs)."),
+    ] = None,
+    n: Annotated[
+        int | None,
+        typer.Option("--n", min=1, help="Episodes per cell (params: people_bench.n)."),
+    ] = None,
+    strategies: Annotated[
+        str | None,
+        typer.Option("--strategies", help="Comma-separated (params: people_bench.strategies)."),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", min=1, help="Processes (params: people_bench.workers)."),
+    ] = None,
+) -> None:
+    """Strategies among pedestrians, and what each stock pose costs them (Table V)."""
+    from stages import people as stage
+
+    _print_summary(
+        _run_stage(ctx, stage.run, envs=envs, n=n, strategies=strategies, workers=workers)
+    )
+
+
 @app.command("report")
 def report(ctx: typer.Context) -> None:
     """Write artifacts/report/report.md: every table beside the paper's, with figures."""

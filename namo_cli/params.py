@@ -536,6 +536,34 @@ class PeopleParams:
 
 
 @dataclass(frozen=True)
+class PeopleBenchParams:
+    """Stage ``people``: Table V (beyond the paper), the strategies among pedestrians, and
+    the delay each stock pose imposes on the people who walk past it afterwards."""
+
+    envs: tuple[str, ...] = _p(["a", "b", "c", "d", "e", "f"], "scenes (corridors)")
+    levels: tuple[str, ...] = _p(["none", "light", "busy"], "people.level of each row group")
+    social: tuple[bool, ...] = _p([True, False], "stock.social of each row group (w/ w/o scost)")
+    strategies: tuple[str, ...] = _p(
+        ["bypass", "removal", "ours", "oracle"], "strategies (bypass runs only w scost: "
+        "it never places a box, so the social cost cannot change it)"
+    )
+    n: int = _p(100, "episodes per scene, level, social setting and strategy", ge=1)
+    tier: Literal["simple", "realistic"] = _p("simple", "the platform")
+    delay_level: Literal["light", "busy"] = _p(
+        "busy", "how many people walk past a stock pose in the delay study"
+    )
+    delay_duration_s: float = _p(120.0, "walk measured after each removal [s]", gt=0)
+    delay_warmup_s: float = _p(10.0, "walk discarded before it [s]", ge=0)
+    delay_seeds: int = _p(3, "crowd seeds per stock pose (paired across conditions)", ge=1)
+    workers: int = _p(0, "worker processes; 0 = the CPU count", ge=0)
+
+    def __post_init__(self) -> None:
+        bad = sorted(set(self.levels) - {"none", "light", "busy"})
+        if bad or not self.levels:
+            raise ParamsError(f"people_bench.levels must be none, light or busy, got {bad}")
+
+
+@dataclass(frozen=True)
 class Params:
     """All parameters, one section per concern or stage."""
 
@@ -558,6 +586,7 @@ class Params:
     benchmark: BenchmarkParams = field(default_factory=BenchmarkParams)
     realistic: RealisticParams = field(default_factory=RealisticParams)
     people: PeopleParams = field(default_factory=PeopleParams)
+    people_bench: PeopleBenchParams = field(default_factory=PeopleBenchParams)
 
     def section(self, name: str) -> Any:
         """A section by name, e.g. ``params.section("robot")``."""

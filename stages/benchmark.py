@@ -86,10 +86,6 @@ def _out_dir(paths: ArtifactPaths, name: str | None) -> Path:
     return paths.stage_dir(STAGE) if name is None else paths.stage_dir(STAGE) / name
 
 
-def _part_path(paths: ArtifactPaths, task: EpisodeTask, name: str | None = None) -> Path:
-    return _out_dir(paths, name) / "parts" / f"{task.key}.json"
-
-
 def _load_part(path: Path, phash: str) -> dict[str, Any] | None:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -158,12 +154,37 @@ def run(
     for strategy_name in strategy_list:
         make_strategy(strategy_name, params, root, tier)
 
-    paths = ArtifactPaths(root)
-    phash = params_hash(params)
     tasks = episode_tasks(tier, env_list, strategy_list, n)
+    part_dir = _out_dir(ArtifactPaths(root), name) / "parts"
+    rows, reused = run_tasks(params, root, tasks, part_dir, f"benchmark ({tier})", workers,
+                             executor, address)  # fmt: skip
+    todo = len(tasks) - reused
+
+    if name is not None:
+        return write_set_outputs(params, root, tier, name, sorted(rows.items()), todo, reused)
+    return write_outputs(params, root, tier, sorted(rows.items()), todo, reused)
+
+
+def run_tasks(
+    params: Params,
+    root: Path,
+    tasks: list[EpisodeTask],
+    part_dir: Path,
+    label: str,
+    workers: int | None,
+    executor: str = "local",
+    address: str | None = None,
+) -> tuple[dict[EpisodeTask, dict[str, Any]], int]:
+    """Run every task not yet kept as a part under ``part_dir`` (each finished episode is
+    written there at once, atomically, with the parameters' hash), resuming.
+
+    Returns:
+        The rows by task, and how many were reused from earlier parts.
+    """
+    phash = params_hash(params)
     rows: dict[EpisodeTask, dict[str, Any]] = {}
     for task in tasks:
-        part = _part_path(paths, task, name)
+        part = part_dir / f"{task.key}.json"
         if part.exists() and (row := _load_part(part, phash)) is not None:
             rows[task] = row
     todo = [t for t in tasks if t not in rows]
@@ -171,9 +192,9 @@ def run(
 
     def keep(task: EpisodeTask, row: dict[str, Any]) -> None:
         rows[task] = row
-        write_json(_part_path(paths, task, name), {"params_hash": phash, "row": row})
+        write_json(part_dir / f"{task.key}.json", {"params_hash": phash, "row": row})
 
-    with progress_bar(f"benchmark ({tier})", total=len(tasks)) as advance:
+    with progress_bar(label, total=len(tasks)) as advance:
         advance(reused)
         if executor == "ray":
             from namo_cli.experiments.ray_executor import run_on_ray
@@ -203,10 +224,7 @@ def run(
                 initargs=(params, str(root)),
                 name=STAGE,
             )
-
-    if name is not None:
-        return write_set_outputs(params, root, tier, name, sorted(rows.items()), len(todo), reused)
-    return write_outputs(params, root, tier, sorted(rows.items()), len(todo), reused)
+    return rows, reused
 
 
 def write_outputs(

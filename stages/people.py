@@ -1,0 +1,153 @@
+"""Stage ``people``: Table V (beyond the paper), the strategies among pedestrians, and the
+delay each stock pose imposes on the people who walk past it afterwards.
+
+For every people level (``people_bench.levels``) and social-cost setting
+(``people_bench.social``) the strategies run on the scenes with the same seeded draws as
+Table II (the people have their own seed stream: the start and goal are the same at every
+level). Episodes are parts under ``artifacts/people/<level>_<scost|noscost>/parts/``
+(resumable, like the benchmark's). Then each moved box's final pose is walked past by a
+``people_bench.delay_level`` crowd (:mod:`namo_cli.people.stock_delay`), and the stage
+writes ``episodes.parquet``, ``stock_delay.parquet``, ``table5.md`` and
+``fig_stock_delay.png``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from namo_cli.artifacts import ArtifactPaths, write_parquet, write_text
+from namo_cli.experiments.benchmark import episode_tasks
+from namo_cli.experiments.people_table import (
+    plot_stock_delay,
+    social_effect,
+    table5_frame,
+    table5_markdown,
+)
+from namo_cli.params import Params
+from namo_cli.people.stock_delay import StockDelayConfig, episode_stock_delays, with_count
+from namo_cli.pipeline import write_meta
+from namo_cli.progress import progress_bar
+from namo_cli.scenes.raster import rasterize_scene
+from namo_cli.scenes.registry import resolve_scene
+from stages.benchmark import parse_list, run_tasks
+
+STAGE = "people"
+
+
+def _setting(params: Params, level: str, social: bool) -> Params:
+    people = dataclasses.replace(params.people, level=level)
+    stock = dataclasses.replace(params.stock, social=social)
+    return dataclasses.replace(params, people=people, stock=stock)
+
+
+def run(
+    params: Params,
+    root: Path,
+    envs: str | None = None,
+    n: int | None = None,
+    strategies: str | None = None,
+    workers: int | None = None,
+) -> dict[str, Any]:
+    """Run the people benchmark (resuming), the stock-pose delay study, and Table V.
+
+    Args:
+        params: Parameters (``people``, ``people_bench``).
+        root: Artifacts root.
+        envs: Comma-separated scenes; ``people_bench.envs`` when None.
+        n: Episodes per scene, level, social setting and strategy; ``people_bench.n``.
+        strategies: Comma-separated strategies; ``people_bench.strategies``.
+        workers: Worker processes; ``people_bench.workers`` (0: the CPU count).
+
+    Returns:
+        Summary: episodes, moved boxes walked past, the table's path, and per strategy
+        the stock delay with the social cost minus without.
+    """
+    pb = params.people_bench
+    env_list = parse_list(envs or ",".join(pb.envs), "envs", "scene")
+    for env in env_list:
+        resolve_scene(env)
+    strategy_list = parse_list(strategies or ",".join(pb.strategies), "strategies", "strategy")
+    n = pb.n if n is None else n
+    workers = workers if workers is not None else (pb.workers or None)
+    out = ArtifactPaths(root).stage_dir(STAGE)
+    frames = []
+    for level in pb.levels:
+        for social in pb.social:
+            setting = _setting(params, level, social)
+            chosen = [s for s in strategy_list if social or s != "bypass"]
+            if not chosen:
+                continue
+            tasks = episode_tasks(pb.tier, env_list, chosen, n)
+            name = f"{level}_{'scost' if social else 'noscost'}"
+            rows, _ = run_tasks(setting, root, tasks, out / name / "parts", f"people {name}",
+                                workers)  # fmt: skip
+            frame = pd.DataFrame([row for _task, row in sorted(rows.items())])
+            frames.append(frame.assign(level=level, social=social))
+    episodes = pd.concat(frames, ignore_index=True)
+    write_parquet(out / "episodes.parquet", episodes)
+
+    delays = _stock_delays(params, episodes[episodes["success"]])
+    write_parquet(out / "stock_delay.parquet", delays)
+    table = table5_frame(episodes, delays)
+    effect = social_effect(delays) if len(delays) else pd.DataFrame()
+    text = table5_markdown(table, pb.delay_level)
+    if len(effect):
+        text += "\n## Does the social cost reduce the delay imposed on pedestrians?\n\n"
+        text += (
+            "Stock delay vs no box [s], paired by scene, level, seed and box where both "
+            "settings moved it: w scost, w/o scost, and their difference (mean ± sd).\n\n"
+            "| strategy | pairs | w scost (s) | w/o scost (s) | difference (s) |\n"
+            "| --- | --- | --- | --- | --- |\n"
+        )
+        for r in effect.to_dict("records"):
+            text += (
+                f"| {r['strategy']} | {r['pairs']} | {r['w_scost_s']:.2f} | {r['wo_scost_s']:.2f} "
+                f"| {r['difference_s']:+.2f} ± {r['difference_sd_s']:.2f} |\n"
+            )
+    table_path = out / "table5.md"
+    write_text(table_path, text)
+    plot_stock_delay(delays, out / "fig_stock_delay.png")
+    summary = {
+        "episodes": len(episodes),
+        "moved_boxes": len(delays),
+        "table": str(table_path),
+        "contacts": int(episodes.get("people_contacts", pd.Series(dtype=float)).fillna(0).sum()),
+        "social_effect_s": {r["strategy"]: r["difference_s"] for r in effect.to_dict("records")},
+    }
+    write_meta(ArtifactPaths(root), STAGE, params, inputs=[], outputs=[table_path], summary=summary)
+    return summary
+
+
+def _stock_delays(params: Params, episodes: pd.DataFrame) -> pd.DataFrame:
+    """Every moved box of every successful episode, walked past by the delay crowd."""
+    pb = params.people_bench
+    people = dataclasses.replace(params.people, level=pb.delay_level)
+    rows = []
+    groups = list(episodes.groupby(["level", "social"], sort=False))
+    total = sum(len(g) for _, g in groups)
+    counts: dict[str, int] = {}
+    with progress_bar("stock-pose delay", total=total) as advance:
+        for (level, social), g in groups:
+            for scene_name, eps in g.groupby("scene", sort=False):
+                scene = resolve_scene(str(scene_name))
+                if scene_name not in counts:
+                    grid = rasterize_scene(scene, params.grid.resolution_m)
+                    res = grid.spec.resolution_m
+                    counts[scene_name] = people.count(float((~grid.static).sum()) * res * res)
+                config = with_count(
+                    StockDelayConfig(
+                        duration_s=pb.delay_duration_s,
+                        warmup_s=pb.delay_warmup_s,
+                        seeds=pb.delay_seeds,
+                        resolution_m=params.grid.resolution_m,
+                    ),
+                    counts[scene_name],
+                )
+                for row in episode_stock_delays(eps, lambda _n, s=scene: s, config, seed=0):
+                    rows.append({**row, "level": level, "social": social})
+                advance(len(eps))
+    return pd.DataFrame(rows)
