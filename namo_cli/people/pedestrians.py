@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from namo_cli.errors import SceneError
+from namo_cli.geometry.grid import rasterize_rectangle
 from namo_cli.params import PeopleParams
 from namo_cli.people.crowd import Crowd, CrowdConfig, box_discs, surface_gaps
 from namo_cli.people.waypoints import WaypointConfig, find_waypoints
@@ -92,8 +93,9 @@ class Pedestrians:
 
     def __init__(
         self, crowd: Crowd, params: PeopleParams, robot_radius_m: float, accel_mps2: float,
-        box_sizes: dict[str, tuple[float, float]],
+        box_sizes: dict[str, tuple[float, float]], static: np.ndarray | None = None,
     ) -> None:  # fmt: skip
+        self.static = static  # the static map (walls), for a local planner
         self.params = params
         self.robot_radius_m = robot_radius_m
         self.accel_mps2 = accel_mps2
@@ -107,6 +109,26 @@ class Pedestrians:
         world.companion = self
         world.robot.motion_guard = self.guard
         return self
+
+    def obstacles(self, world: World, destination_xy_m: tuple[float, float]) -> np.ndarray:
+        """``(H, W) bool`` on the crowd's grid: what a local planner keeps clear of on its
+        way to ``destination_xy_m`` [m]: the static map and every box where it stands now,
+        except the one the robot holds and any the destination is next to (a docking
+        pose is within a few cm of its box: the planner's clearance would never let the
+        robot arrive)."""
+        spec = self.s.crowd.spec
+        out = np.zeros(spec.shape, dtype=bool) if self.static is None else self.static.copy()
+        held = world.robot.holding if world.robot is not None else None
+        dx, dy = destination_xy_m
+        for name, body in world.box_ids.items():
+            if body == held:
+                continue
+            x, y, yaw = world.box_pose(name)
+            size = self.box_sizes[name]
+            if math.hypot(dx - x, dy - y) <= 0.5 * math.hypot(*size) + self.robot_radius_m + 0.3:
+                continue
+            out |= rasterize_rectangle(spec, (x, y), size, yaw)
+        return out
 
     @property
     def crowd(self) -> Crowd:
@@ -286,4 +308,5 @@ def attach_pedestrians(
     except SceneError:
         return None
     sizes = {b.name: (b.size_x_m, b.size_y_m) for b in scene.boxes}
-    return Pedestrians(crowd, params, robot_radius_m, accel_mps2, sizes).install(world)
+    people = Pedestrians(crowd, params, robot_radius_m, accel_mps2, sizes, grid.static)
+    return people.install(world)

@@ -15,6 +15,8 @@ import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.params import Params
+from namo_cli.people.dwa_follow import follow_path_among_people
+from namo_cli.people.pedestrians import Pedestrians
 from namo_cli.platforms.base import Monitor, Recovery, StepHook
 from namo_cli.removal.holonomic import execute_removal, plan_box_removal
 from namo_cli.removal.types import RemovalOutcome, RemovalPlan
@@ -67,8 +69,18 @@ class SimplePlatform:
         return self.world.box_pose(name)
 
     def follow(self, path_xy: np.ndarray, monitor: Monitor, budget_s: float) -> str:
+        """Follow with the PID follower, or, with people about, with the dynamic window
+        that steps aside for them (:mod:`namo_cli.people.dwa_follow`)."""
         assert self.world.robot is not None
         p = self.params
+        people = self.world.companion
+        if isinstance(people, Pedestrians):
+            result = follow_path_among_people(
+                self.world, self.world.robot, path_xy, p.robot, p.sim, people,
+                static=people.obstacles(self.world, tuple(path_xy[-1])), spec=people.crowd.spec,
+                monitor=monitor, budget_s=budget_s,
+            )  # fmt: skip
+            return "reached" if result.reached else result.reason
         result = follow_path(
             self.world,
             self.world.robot,
