@@ -238,15 +238,16 @@ def _evaluate(cands, p, q, u, rq, r, a_max, tc, horizon, dts, clear, x0, y0, res
 def _project(path: np.ndarray, p: np.ndarray, start: int, window_m: float) -> tuple[int, float]:
     """Segment index and arc length [m] of the point of ``path`` nearest to ``p``.
 
-    Only segments from ``start`` on whose start lies within ``window_m`` of arc of
-    segment ``start`` are searched, so the robot never skips ahead to where a winding
+    Only segments from ``start`` on whose start lies within ``window_m`` of arc past the
+    end of segment ``start`` are searched, so the robot never skips ahead to where a winding
     path passes close by.
     """
     seg = np.diff(path, axis=0)
     length = np.hypot(seg[:, 0], seg[:, 1])
     arc = np.concatenate([[0.0], np.cumsum(length)])
     start = min(max(start, 0), len(seg) - 1)
-    stop = int(np.searchsorted(arc, arc[start] + window_m, side="right"))
+    # measured from the end of segment `start`: a long segment must not trap the search
+    stop = int(np.searchsorted(arc, arc[start + 1] + window_m, side="right"))
     stop = min(max(stop, start + 1), len(seg))
     a, d, lens = path[start:stop], seg[start:stop], length[start:stop]
     t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(lens**2, 1e-12), 0.0, 1.0)
@@ -274,7 +275,8 @@ def _distance_to_path(
     points: np.ndarray, path: np.ndarray, arc: np.ndarray, start: int, window_m: float
 ) -> np.ndarray:
     """``(K,)`` distance [m] from each point to the path's window (see :func:`_project`)."""
-    stop = int(np.searchsorted(arc, arc[start] + window_m, side="right"))
+    # measured from the end of segment `start`: a long segment must not trap the search
+    stop = int(np.searchsorted(arc, arc[start + 1] + window_m, side="right"))
     stop = min(max(stop, start + 1), len(path) - 1)
     return _distance_to_segments(np.ascontiguousarray(points), path, start, stop)
 
