@@ -139,3 +139,60 @@ def test_crowd_alone_one_minute_20_people(benchmark) -> None:
     benchmark.extra_info["real_time_factor"] = round(factor, 1)
     print(f"\ncrowd alone: {SIM_S:.0f} s simulated in {min(walls):.2f} s: {factor:.1f}x real time")
     assert trips > 0
+
+
+def test_one_minute_20_people_in_the_pybullet_world(benchmark) -> None:
+    """The same floor as a scene in the pybullet world: the crowd advanced every physics
+    step (1/60 s) as the world's companion, the motion guard on, the robot following the
+    corridor with the dynamic-window follower (what an episode with people runs)."""
+    from namo_cli.params import load_params
+    from namo_cli.people.dwa_follow import follow_path_among_people
+    from namo_cli.people.pedestrians import Pedestrians
+    from namo_cli.scenes.raster import rasterize_scene
+    from namo_cli.scenes.scene import Rect, Scene
+    from namo_cli.sim.world import World
+
+    params = load_params(None)
+    rects = []
+    for x0 in (0.0, 5.0, 10.0, 15.0):
+        for y in (9.2, 10.8):
+            rects += [Rect(x0, y - 0.1, x0 + 2.0, y), Rect(x0 + 3.0, y - 0.1, x0 + 5.0, y)]
+        rects += [Rect(x0 + 4.95, 0.0, x0 + 5.05, 9.2), Rect(x0 + 4.95, 10.8, x0 + 5.05, SIDE_M)]
+    scene = Scene(
+        name="floor", kind="test", width_m=SIDE_M, height_m=SIDE_M,
+        start_region=Rect(0.5, 9.5, 1.5, 10.5), goal_region=Rect(18.5, 9.5, 19.5, 10.5),
+        static=tuple(rects),
+    )  # fmt: skip
+    grid = rasterize_scene(scene, params.grid.resolution_m)
+    waypoints = find_waypoints(grid.static, grid.spec, WaypointConfig(), np.random.default_rng(0))
+    cpu: list[float] = []
+    out: dict = {}
+
+    def run() -> None:
+        crowd = Crowd.spawn(
+            grid.static, grid.spec, waypoints.xy, CrowdConfig(count=20),
+            np.random.default_rng(1), avoid_discs=np.array([[1.0, 10.0, 1.0]]),
+        )  # fmt: skip
+        with World.from_scene(scene, params.robot, params.sim, start_pose=(1.0, 10.0, 0.0)) as w:
+            people = Pedestrians(
+                crowd, params.people, params.robot.radius_m, params.robot.accel_mps2, {},
+                grid.static,
+            ).install(w)  # fmt: skip
+            assert w.robot is not None
+            path = np.array([[1.0, 10.0], [19.0, 10.0]])
+            t0 = time.process_time()
+            while w.time_s < SIM_S:
+                follow_path_among_people(
+                    w, w.robot, path, params.robot, params.sim, people,
+                    static=grid.static, spec=grid.spec, budget_s=SIM_S - w.time_s,
+                )  # fmt: skip
+                path = path[::-1].copy()
+            cpu.append(time.process_time() - t0)
+            out.update(people.metrics(), simulated_s=w.time_s)
+
+    benchmark.pedantic(run, rounds=2, iterations=1)
+    factor = out["simulated_s"] / min(cpu)
+    benchmark.extra_info["real_time_factor"] = round(factor, 1)
+    print(f"\nin-world people: {out['simulated_s']:.0f} s in {min(cpu):.2f} s CPU: {factor:.1f}x")
+    assert out["people_contacts"] == 0
+    assert out["people_trips"] > 0
