@@ -30,6 +30,7 @@ from namo_cli.failures import Failure, failure_of_follow
 from namo_cli.geometry.astar import GridPath
 from namo_cli.geometry.social import social_cost_map
 from namo_cli.params import Params
+from namo_cli.people.density import DensityEstimate, expected_delay_s
 from namo_cli.people.pedestrians import Pedestrians, attach_pedestrians, people_rng
 from namo_cli.platforms.base import Platform
 from namo_cli.platforms.tiers import tier_spec
@@ -114,6 +115,7 @@ class _State:
     box_tracks: dict[str, list[list[float]]] = field(default_factory=dict)
     paths: list[dict[str, Any]] = field(default_factory=list)
     excluded_stock: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
+    density: DensityEstimate | None = None  # people seen so far (only when people walk)
 
 
 class EpisodeRunner:
@@ -153,6 +155,8 @@ class EpisodeRunner:
         record.extra.update({"replans": [], "slips": 0, "load_attempts": 0, "load_failures": 0})
         belief = Belief(self.spec, grid.static, radius, platform.planning_margin_m)
         self.s = _State(belief, PlanningClock(), record, None, [], 0.0)
+        if isinstance(platform.world.companion, Pedestrians):
+            self.s.density = DensityEstimate()
         self.proposer = proposer
         self.social_cost = social_cost
         self._last_scan: LidarScan | None = None
@@ -222,7 +226,15 @@ class EpisodeRunner:
             known_space=known_space,
             excluded_stock={n: tuple(xy) for n, xy in self.s.excluded_stock.items()},
             scan=self._last_scan,
+            people_delay_s=self._people_delay(),
         )
+
+    def _people_delay(self) -> Any:
+        """Expected delay [s] of a distance [m] among the people seen so far, or None."""
+        if self.s.density is None:
+            return None
+        rho, k = self.s.density.per_m2, self.params.people.delay_k_s_m
+        return lambda length_m: expected_delay_s(length_m, rho, k)
 
     def snapshot(self) -> tuple[Any, _State]:
         """Save platform and episode state; pair with :meth:`restore`."""
@@ -306,6 +318,8 @@ class EpisodeRunner:
             self._sample(w)
             pose, sc = platform.observe()
             self._note_boxes(sc, w)
+            if self.s.density is not None:
+                self.s.density.update(sc)
             # Is a box not yet decided about on the part of the path still ahead?
             here = np.array(spec.world_to_cell(pose[0], pose[1]))
             k = int(np.argmin(np.abs(cells - here).sum(axis=1)))
@@ -597,6 +611,8 @@ class EpisodeRunner:
                 people.metrics() if isinstance(people, Pedestrians) else Pedestrians.no_one()
             )
             record.extra["people_held_s"] = world.held_s
+            if s.density is not None:
+                record.extra["people_seen_per_m2"] = s.density.per_m2
         record.extra["goal_error_m"] = math.hypot(x - self.goal[0], y - self.goal[1])
         record.extra["n_replans"] = len(record.extra["replans"])
         s.done = True

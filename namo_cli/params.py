@@ -520,6 +520,13 @@ class PeopleParams:
         "[m]; it brakes at its acceleration limit to stop short of it",
         ge=0,
     )
+    delay_k_s_m: float = _p(
+        0.0,
+        "the decision's expected delay among people: k x measured density [1/m^2] x "
+        "distance [m], in [s]; k in [s m], calibrated on the borderline family "
+        "(README, Pedestrians); 0 = the decision ignores people",
+        ge=0,
+    )
 
     def __post_init__(self) -> None:
         if self.speed_min_mps > self.speed_max_mps:

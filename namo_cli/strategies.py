@@ -78,6 +78,9 @@ class StrategyContext:
             comes within :func:`~namo_cli.stock.known_space.exclusion_radius_m` of them.
         scan: The detection's lidar scan: in known space out of view, the returns the
             map does not explain mark movables (used by ``known_space`` only).
+        people_delay_s: Expected delay [s] of driving a distance [m] among the people
+            seen so far (:func:`namo_cli.people.density.expected_delay_s`); None when no
+            one walks.
     """
 
     belief: Belief
@@ -92,6 +95,7 @@ class StrategyContext:
     known_space: KnownSpaceSearch | None = None
     excluded_stock: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
     scan: Scan | None = None
+    people_delay_s: Callable[[float], float] | None = None
 
     def time_along_s(self, path: GridPath | None) -> float:
         """Time to follow ``path`` [s]: the platform's model, else eq. (4)'s length / speed."""
@@ -287,7 +291,40 @@ class OursStrategy:
                 parts.update(unseen_parts(stock))
                 removal_s += stock.unseen.penalty_s
         turn_parts(parts, ctx.speed_mps)
+        if ctx.people_delay_s is not None:
+            bypass_s, removal_s = people_parts(
+                parts, ctx.people_delay_s, bypass_s, removal_s, detection, stock, plan
+            )
         return choose(bypass_s, removal_s, detour, stock, parts, plan)
+
+
+def people_parts(
+    parts: dict[str, float],
+    delay_s: Callable[[float], float],
+    bypass_s: float,
+    removal_s: float,
+    detection: Detection,
+    stock: StockProposal | None,
+    plan: Any,
+) -> tuple[float, float]:
+    """Both estimates with the expected delay among people added, the terms in ``parts``:
+    the detour's length for bypass; the approach, the pull and the rest of the way for
+    removal (planned lengths, or robot-box distance and stock move without a plan)."""
+    detour_m = parts.get("detour_length_m", math.inf)
+    parts["detour_people_s"] = delay_s(detour_m)
+    if stock is not None and math.isfinite(removal_s):
+        if plan is not None and not isinstance(plan, str):
+            nav = np.asarray(plan.nav_xy, dtype=float)
+            travel = float(np.hypot(*np.diff(nav, axis=0).T).sum()) if len(nav) > 1 else 0.0
+            travel += float(plan.pull.length_m)
+        else:
+            bx, by, _ = detection.box.pose
+            travel = math.hypot(bx - detection.robot_xy_m[0], by - detection.robot_xy_m[1])
+            travel += math.hypot(stock.x_m - bx, stock.y_m - by)
+        parts["removal_travel_m"] = travel
+        parts["rest_people_s"] = delay_s(travel + parts.get("rest_length_m", 0.0))
+        removal_s += parts["rest_people_s"]
+    return bypass_s + parts["detour_people_s"], removal_s
 
 
 def turn_parts(parts: dict[str, float], speed_mps: float) -> None:

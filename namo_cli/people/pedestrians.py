@@ -68,6 +68,7 @@ PEOPLE_COLUMNS: tuple[str, ...] = (
     "people_held_s",
     "people_delay_mean_s",
     "people_trips",
+    "people_seen_per_m2",
 )
 
 
