@@ -22,6 +22,9 @@ import pandas as pd
 from namo_cli.artifacts import ArtifactPaths, write_parquet, write_text
 from namo_cli.experiments.benchmark import episode_tasks
 from namo_cli.experiments.people_table import (
+    delay_check_markdown,
+    delay_pairs,
+    fit_delay_k,
     plot_stock_delay,
     social_effect,
     table5_frame,
@@ -32,7 +35,7 @@ from namo_cli.people.stock_delay import StockDelayConfig, episode_stock_delays, 
 from namo_cli.pipeline import write_meta
 from namo_cli.progress import progress_bar
 from namo_cli.scenes.raster import rasterize_scene
-from namo_cli.scenes.registry import resolve_scene
+from namo_cli.scenes.registry import expand_scene_sets, resolve_scene
 from stages.benchmark import parse_list, run_tasks
 
 STAGE = "people"
@@ -67,7 +70,7 @@ def run(
         the stock delay with the social cost minus without.
     """
     pb = params.people_bench
-    env_list = parse_list(envs or ",".join(pb.envs), "envs", "scene")
+    env_list = expand_scene_sets(parse_list(envs or ",".join(pb.envs), "envs", "scene"))
     for env in env_list:
         resolve_scene(env)
     strategy_list = parse_list(strategies or ",".join(pb.strategies), "strategies", "strategy")
@@ -108,6 +111,13 @@ def run(
                 f"| {r['strategy']} | {r['pairs']} | {r['w_scost_s']:.2f} | {r['wo_scost_s']:.2f} "
                 f"| {r['difference_s']:+.2f} ± {r['difference_sd_s']:.2f} |\n"
             )
+    pairs = delay_pairs(episodes)
+    write_parquet(out / "delay_pairs.parquet", pairs)
+    text += delay_check_markdown(pairs, params.people.delay_k_s_m)
+    k_fit = fit_delay_k(pairs) if len(pairs) else float("nan")
+    if len(pairs):
+        text += f"\nLeast-squares k on these episodes: {k_fit:.2f} s m (not used: calibrate "
+        text += "on a layout family, never on the evaluation scenes).\n"
     table_path = out / "table5.md"
     write_text(table_path, text)
     plot_stock_delay(delays, out / "fig_stock_delay.png")
@@ -115,6 +125,7 @@ def run(
         "episodes": len(episodes),
         "moved_boxes": len(delays),
         "table": str(table_path),
+        "delay_k_fit_s_m": k_fit,
         "contacts": int(episodes.get("people_contacts", pd.Series(dtype=float)).fillna(0).sum()),
         "social_effect_s": {r["strategy"]: r["difference_s"] for r in effect.to_dict("records")},
     }
