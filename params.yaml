@@ -225,7 +225,7 @@ people:                       # pedestrians, both tiers (issue 15); level none =
   radius_m: 0.25
   spawn_clearance_m: 1.0      # from the robot's start
   safety_margin_m: 0.15       # the robot (and a carried box) stops short of a person by this gap
-  delay_k_s_m: 0.0            # decision: expected delay = k x density seen x distance [s]; calibrated below
+  delay_k_s_m3: 23.0          # decision: expected delay = k x (density seen)^2 x distance [s]; calibrated on borderline
 
 people_bench:                 # stage people: Table V (beyond the paper) and the stock-pose delay study
   envs: [a, b, c, d, e, f]

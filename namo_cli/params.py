@@ -520,11 +520,11 @@ class PeopleParams:
         "[m]; it brakes at its acceleration limit to stop short of it",
         ge=0,
     )
-    delay_k_s_m: float = _p(
-        0.0,
-        "the decision's expected delay among people: k x measured density [1/m^2] x "
-        "distance [m], in [s]; k in [s m], calibrated on the borderline family "
-        "(README, Pedestrians); 0 = the decision ignores people",
+    delay_k_s_m3: float = _p(
+        23.0,
+        "the decision's expected delay among people: k x (measured density [1/m^2])^2 x "
+        "distance [m], in [s]; k in [s m^3], calibrated on 40 borderline layouts "
+        "(namo_cli/people/density.py); 0 = the decision ignores people",
         ge=0,
     )
 

@@ -49,3 +49,10 @@ def test_an_unknown_people_level_is_one_line_and_exit_2(tmp_path: Path) -> None:
     )
     assert result.exit_code == 2
     assert "people.level" in result.output
+
+
+def test_a_run_without_removals_still_writes_table5(tmp_path: Path) -> None:
+    one_level = with_overrides(TINY, ["people_bench.levels=[busy]", "people_bench.social=[true]"])
+    summary = people.run(one_level, tmp_path, envs="b", n=1, strategies="bypass", workers=1)
+    assert summary["moved_boxes"] == 0
+    assert "| b | busy | bypass | w | 1 |" in (tmp_path / "people" / "table5.md").read_text()
