@@ -25,6 +25,8 @@ Record fields read (an :class:`~namo_cli.episode.EpisodeRecord` as a dict):
   ``trajectory_t_s`` ``(N,)`` simulated time of each trajectory sample [s] (spread
   evenly over ``[0, execution_s]``);
   ``trajectory_yaw_rad`` ``(N,)`` robot heading [rad] (no heading tick);
+  ``people_tracks`` ``{"t_s": [...], "xy_m": [[[x, y], ...], ...]}`` (pedestrians, drawn
+  as discs with their tracks so far; optional);
   ``box_trajectories`` ``{name: [[t_s, x, y, yaw], ...]}`` sampled with the trajectory
   (each removed box slides linearly from its pose to ``box_final`` over the removal's
   ``execution_s`` from its decision's ``t_s``; others stay until the last frame);
@@ -67,6 +69,8 @@ COLOURS: dict[str, tuple[int, int, int]] = {
     "goal": (214, 39, 40),
     "stock": (23, 190, 207),
     "decision": (60, 60, 60),
+    "person": (140, 86, 75),
+    "person_track": (205, 170, 160),
     "hit": (227, 27, 160),
     "strip": (242, 242, 242),
 }
@@ -109,6 +113,7 @@ class AnimationConfig:
         lidar_range_m: Their range [m].
         detection_range_m: A ray that touches a box within this range marks it [m].
         robot_radius_m: Drawn robot radius [m].
+        person_radius_m: Drawn pedestrian radius [m] (``people_tracks`` of a record).
         caption_lines: Decisions shown at once (the newest ones).
         font_px: Caption font size [px].
         default_box_size_m: Side of a box whose size is not given [m].
@@ -123,6 +128,7 @@ class AnimationConfig:
     lidar_range_m: float = 5.0
     detection_range_m: float = 2.0
     robot_radius_m: float = 0.25
+    person_radius_m: float = 0.25
     caption_lines: int = 3
     font_px: int = 12
     default_box_size_m: float = 0.4
@@ -163,6 +169,18 @@ class _Timeline:
     sizes: dict[str, tuple[float, float]]
     paths: list[tuple[float, np.ndarray]]  # (t_s, (M, 2)), by time
     decisions: list[dict[str, Any]]  # by time
+    people_t: np.ndarray | None = None  # (T,) [s], pedestrians' samples
+    people_xy: np.ndarray | None = None  # (T, P, 2) [m]
+
+    def people_at(self, t: float) -> np.ndarray:
+        """``(P, 2)`` pedestrians at ``t`` [m] (linear between samples)."""
+        assert self.people_t is not None and self.people_xy is not None
+        ts, xy = self.people_t, self.people_xy
+        k = int(np.searchsorted(ts, t, side="right"))
+        if k == 0 or k == len(ts):
+            return xy[0 if k == 0 else -1]
+        w = (t - ts[k - 1]) / max(ts[k] - ts[k - 1], 1e-12)
+        return xy[k - 1] + w * (xy[k] - xy[k - 1])
 
     def robot_at(self, t: float) -> tuple[float, float]:
         return (
@@ -250,7 +268,12 @@ def _timeline(
         if decisions:
             paths.append((_f(decisions[0]["t_s"]), np.zeros((0, 2))))
     paths.sort(key=lambda p: p[0])
-    return _Timeline(end_s, robot_t, xy, yaw, boxes, sizes, paths, decisions)
+    people = record.get("people_tracks") or {}
+    people_t = people_xy = None
+    if people.get("t_s") and people.get("xy_m"):
+        people_t = np.asarray(people["t_s"], dtype=float)
+        people_xy = np.asarray(people["xy_m"], dtype=float).reshape(len(people_t), -1, 2)
+    return _Timeline(end_s, robot_t, xy, yaw, boxes, sizes, paths, decisions, people_t, people_xy)
 
 
 def frame_times(
@@ -541,6 +564,15 @@ class _Renderer:
             draw.polygon(
                 lay.points(_corners(pose, tl.sizes[name])), fill=idx["box"], outline=idx["box_edge"]
             )
+        if tl.people_t is not None and tl.people_xy is not None:
+            # Tracks so far (the whole walk in a still picture), then each person now.
+            seen = tl.people_xy[tl.people_t <= t]
+            for a in range(tl.people_xy.shape[1]):
+                if len(seen) > 1:
+                    draw.line(lay.points(seen[:, a]), fill=idx["person_track"], width=1)
+            rp = max(self.cfg.person_radius_m * lay.scale_px_per_m, 2.0)
+            for pu, pv in np.column_stack(lay.to_px(*tl.people_at(t).T)):
+                draw.ellipse((pu - rp, pv - rp, pu + rp, pv + rp), fill=idx["person"])
         if on_box is not None:
             for u, v in np.column_stack(lay.to_px(*ends[on_box].T)):
                 draw.rectangle((u - 1, v - 1, u + 1, v + 1), fill=idx["hit"])

@@ -64,8 +64,10 @@ class EpisodeRecord:
     robot's true path, ``(N, 2)``, sampled every :data:`TRAJECTORY_PERIOD_S` of simulated
     time (at ``trajectory_t_s``; ``box_trajectories`` has every box's ``[t, x, y, yaw]``
     at the same samples, ``paths`` the path being followed from each time on: what an
-    animation needs). ``extra`` holds the recovery counts (re-plans, load attempts, slips), the goal
-    error and what only the platform measures (contacts, localisation error).
+    animation needs; ``people_tracks`` has the pedestrians' ``t_s`` and ``xy_m``
+    ``(T, P, 2)`` at the same samples when people walk). ``extra`` holds the recovery
+    counts (re-plans, load attempts, slips), the goal error and what only the platform
+    measures (contacts, localisation error).
     """
 
     scene: str
@@ -94,6 +96,7 @@ class EpisodeRecord:
     wall_s: float = 0.0
     tier: str = "simple"
     extra: dict[str, Any] = field(default_factory=dict)
+    people_tracks: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready data."""
@@ -116,6 +119,8 @@ class _State:
     paths: list[dict[str, Any]] = field(default_factory=list)
     excluded_stock: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     density: DensityEstimate | None = None  # people seen so far (only when people walk)
+    people_t: list[float] = field(default_factory=list)
+    people_xy: list[list[list[float]]] = field(default_factory=list)
 
 
 class EpisodeRunner:
@@ -260,6 +265,9 @@ class EpisodeRunner:
                 bx, by, byaw = world.box_pose(name)
                 track = self.s.box_tracks.setdefault(name, [])
                 track.append([t, round(bx, 4), round(by, 4), round(byaw, 4)])
+            if isinstance(world.companion, Pedestrians):
+                self.s.people_t.append(t)
+                self.s.people_xy.append(world.companion.crowd.positions.round(3).tolist())
             self.s.next_sample_t = world.time_s + TRAJECTORY_PERIOD_S
 
     # ------------------------------------------------------------------ the loop
@@ -600,6 +608,8 @@ class EpisodeRunner:
         record.trajectory_xy_m = s.trajectory
         record.trajectory_t_s = s.times
         record.box_trajectories = s.box_tracks
+        if s.people_t:
+            record.people_tracks = {"t_s": s.people_t, "xy_m": s.people_xy}
         record.paths = s.paths
         record.boxes_final = {n: list(world.box_pose(n)) for n in world.box_ids}
         record.wall_s = time.perf_counter() - self.wall0

@@ -240,3 +240,13 @@ def test_mp4_written_where_an_encoder_exists(tmp_path: Path) -> None:
 def test_unknown_format_rejected(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="avi"):
         animate_episode(_record(), _static(), SPEC, tmp_path / "ep", FPS, formats=("avi",))
+
+
+def test_pedestrians_are_drawn_where_their_tracks_say() -> None:
+    # One person walking down from (3, 1.8) to (3, 0.2) over the 6 s.
+    rec = _record(people_tracks={"t_s": [0.0, 6.0], "xy_m": [[[3.0, 1.8]], [[3.0, 0.2]]]})
+    frames = _frames(rec)
+    lay = frame_layout(SPEC, CFG)
+    assert np.allclose(_centroid(frames[30], "person"), lay.to_px(3.0, 1.0), atol=2.0)
+    assert (frames[60] == COLOURS["person_track"]).all(axis=2).any()  # the track so far
+    assert not (_frames(_record())[30] == COLOURS["person"]).all(axis=2).any()
