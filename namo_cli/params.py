@@ -520,6 +520,13 @@ class PeopleParams:
         "[m]; it brakes at its acceleration limit to stop short of it",
         ge=0,
     )
+    yield_after_s: float = _p(
+        5.0,
+        "a wait of the robot (no box held) this long turns into backing away from the "
+        "nearest person [s]; 0 = never",
+        ge=0,
+    )
+    yield_speed_mps: float = _p(0.2, "speed of backing away [m/s]", gt=0)
     delay_k_s_m3: float = _p(
         23.0,
         "the decision's expected delay among people: k x (measured density [1/m^2])^2 x "

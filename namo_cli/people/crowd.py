@@ -513,6 +513,13 @@ def _crowd_substep(
 # ---------------------------------------------------------------------- the crowd
 
 
+#: What :meth:`Crowd._build_map` sets (restored when a new map is refused).
+_MAP_FIELDS = (
+    "_clear", "_gx", "_gy", "_coarse_spec", "_route_tiers", "_labels", "_component",
+    "_choices", "_routes",
+)  # fmt: skip
+
+
 class Crowd:
     """People walking between waypoints on a static grid (see the module docstring).
 
@@ -539,43 +546,9 @@ class Crowd:
         self.spec = spec
         res = spec.resolution_m
         self._x0, self._y0, self._res = spec.origin_x_m, spec.origin_y_m, res
-        clear = distance_to_obstacles_m(static, res)
-        gy, gx = np.gradient(clear, res)
-        self._clear = np.ascontiguousarray(clear, dtype=np.float64)
-        self._gx = np.ascontiguousarray(gx, dtype=np.float64)
-        self._gy = np.ascontiguousarray(gy, dtype=np.float64)
-        r = config.radius_m
-
-        # Routing grid: every f-th fine cell's clearance, two tiers (with and without margin).
-        f = max(1, round(config.route_resolution_m / res))
-        h, w = spec.shape
-        rows = np.minimum(np.arange(math.ceil(h / f)) * f + f // 2, h - 1)
-        cols = np.minimum(np.arange(math.ceil(w / f)) * f + f // 2, w - 1)
-        coarse = clear[np.ix_(rows, cols)]
-        self._coarse_spec = GridSpec(
-            (len(rows), len(cols)), res * f, spec.origin_x_m, spec.origin_y_m
-        )
-        self._route_tiers = (
-            (np.ascontiguousarray(coarse >= r + config.route_margin_m), r + config.route_margin_m),
-            (np.ascontiguousarray(coarse >= r), r),
-        )
-        self._labels, _ = ndimage.label(self._route_tiers[1][0])
-
-        # Waypoints: usable where a person fits; people use the component holding most.
         self._wp = np.asarray(waypoints, dtype=float).reshape(-1, 2)
-        comp = np.zeros(len(self._wp), dtype=np.int64)
-        for k, (x, y) in enumerate(self._wp):
-            cell = self._nearest_cell(x, y, self._route_tiers[1][0])
-            if cell is not None and self._clear_at(x, y) >= r:
-                comp[k] = self._labels[cell]
-        counts = np.bincount(comp, minlength=2)
-        counts[0] = 0
-        self._component = int(np.argmax(counts))
-        if counts[self._component] < 2:
-            raise SceneError("fewer than two reachable waypoints with room for a person")
-        self._choices = np.flatnonzero(comp == self._component)
-        self._routes: dict[tuple[int, int], np.ndarray | None] = {}
-
+        self._build_map(static)
+        r = config.radius_m
         n = config.count
         seeds = rng.integers(0, 2**63 - 1, size=n)
         self._rngs = [np.random.default_rng(int(s)) for s in seeds]
@@ -632,6 +605,74 @@ class Crowd:
         )
         for a in range(n):
             self._start_trip(a, -1, to=None if first_goals is None else int(first_goals[a]))
+
+    def _build_map(self, static: np.ndarray) -> None:
+        """Clearance, its gradient, the routing grid and the usable waypoints of ``static``.
+
+        Raises:
+            SceneError: Fewer than two usable waypoints.
+        """
+        config, spec, res = self.config, self.spec, self._res
+        clear = distance_to_obstacles_m(static, res)
+        gy, gx = np.gradient(clear, res)
+        self._clear = np.ascontiguousarray(clear, dtype=np.float64)
+        self._gx = np.ascontiguousarray(gx, dtype=np.float64)
+        self._gy = np.ascontiguousarray(gy, dtype=np.float64)
+        r = config.radius_m
+
+        # Routing grid: every f-th fine cell's clearance, two tiers (with and without margin).
+        f = max(1, round(config.route_resolution_m / res))
+        h, w = spec.shape
+        rows = np.minimum(np.arange(math.ceil(h / f)) * f + f // 2, h - 1)
+        cols = np.minimum(np.arange(math.ceil(w / f)) * f + f // 2, w - 1)
+        coarse = clear[np.ix_(rows, cols)]
+        self._coarse_spec = GridSpec(
+            (len(rows), len(cols)), res * f, spec.origin_x_m, spec.origin_y_m
+        )
+        self._route_tiers = (
+            (np.ascontiguousarray(coarse >= r + config.route_margin_m), r + config.route_margin_m),
+            (np.ascontiguousarray(coarse >= r), r),
+        )
+        self._labels, _ = ndimage.label(self._route_tiers[1][0])
+
+        # Waypoints: usable where a person fits; people use the component holding most.
+        comp = np.zeros(len(self._wp), dtype=np.int64)
+        for k, (x, y) in enumerate(self._wp):
+            cell = self._nearest_cell(x, y, self._route_tiers[1][0])
+            if cell is not None and self._clear_at(x, y) >= r:
+                comp[k] = self._labels[cell]
+        counts = np.bincount(comp, minlength=2)
+        counts[0] = 0
+        self._component = int(np.argmax(counts))
+        if counts[self._component] < 2:
+            raise SceneError("fewer than two reachable waypoints with room for a person")
+        self._choices = np.flatnonzero(comp == self._component)
+        self._routes: dict[tuple[int, int], np.ndarray | None] = {}
+
+    def set_map(self, static: np.ndarray) -> None:
+        """Walk on a changed map from now on (a box moved): routes are re-planned.
+
+        Everyone keeps walking to the waypoint they were going to, re-routed from where
+        they stand; one whose waypoint is no longer usable starts a new trip. When the new
+        map leaves fewer than two usable waypoints, the old map stays.
+        """
+        static = np.asarray(static, dtype=bool)
+        if static.shape != tuple(self.spec.shape):
+            raise ValueError(f"static grid {static.shape} does not match {self.spec.shape}")
+        saved = {k: getattr(self, k) for k in _MAP_FIELDS}
+        try:
+            self._build_map(static)
+        except SceneError:
+            for k, v in saved.items():
+                setattr(self, k, v)
+            return
+        for a in range(self.count):
+            goal = int(self._goal[a])
+            corners = self._plan(self._pos[a], self._wp[goal]) if goal in self._choices else None
+            if corners is None:
+                self._start_trip(a, -1, exclude=goal)
+            else:
+                self._set_route(a, corners)
 
     @classmethod
     def spawn(

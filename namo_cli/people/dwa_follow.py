@@ -288,7 +288,13 @@ def _follow(
                 plain.reset()
             use_plain = not command.path_visible
             target = command.velocity_mps
-            if retreat is not None:
+            # Only for a person in view, and not at the path's end: past it (a step aside
+            # near the goal) the way back to the goal is backwards along the path.
+            if (
+                retreat is not None
+                and math.isfinite(command.min_gap_m)
+                and path.length_m - s > cfg.lookahead_m
+            ):
                 along = target[0] * tx + target[1] * ty
                 if along < -retreat:
                     target = target + (-retreat - along) * np.array([tx, ty])

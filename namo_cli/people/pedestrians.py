@@ -7,11 +7,12 @@ physics step and saves and restores it with its own state (so the oracle's branc
 replay the same people), the lidar sees the people as discs, and the robot's velocity
 passes through :meth:`Pedestrians.guard` before it reaches the motors.
 
-What the people see. They route on the static map (they know the building), walking to
-waypoints read off it (doors, corridor ends, junctions: :func:`find_waypoints`). Every
-movable box, where it stands now, and the robot are discs they avoid and never walk into
-(the crowd's non-penetration): so a box left in a corridor is in their way until it is
-moved, and one set down in an alcove is not.
+What the people see. They walk to waypoints read off the static map (doors, corridor
+ends, junctions: :func:`find_waypoints`) and route on the static map with every box at
+rest where it stands (re-routed within :data:`MAP_CHECK_PERIOD_S` when a box is picked up
+or set down elsewhere): a box left in a corridor closes it to them until it is moved, and
+one set down in an alcove does not. Every box, the robot and a carried box are also
+discs they avoid and never walk into (the crowd's non-penetration).
 
 What the robot does (the motion guard, both tiers, every motion: following a path,
 docking, pulling, turning):
@@ -30,6 +31,10 @@ docking, pulling, turning):
   someone, and goes on once they have passed. A person beside or behind the box, whom
   it moves away from, does not stop it (a stricter rule, pausing whenever anyone was
   within 0.3 m, held a pull in scene A for 250 s while people queued past it).
+* **Yield.** A wait of the robot alone that lasts ``people.yield_after_s`` turns into
+  backing away from the nearest person at ``people.yield_speed_mps`` for as long as the
+  wait goes on: a person caught between the robot and a box in a corridor (who can
+  neither pass nor turn round) then has a way out. A pull is never backed out of.
 
 Time held back is execution time (the paper's total time counts waiting); the world
 counts it apart (:attr:`World.held_s`) so that a follower that waits is not "stuck".
@@ -58,6 +63,8 @@ from namo_cli.scenes.raster import SceneGrid
 from namo_cli.scenes.scene import Scene
 from namo_cli.sim.world import World
 
+#: How often the people look whether a box moved, to re-route [s].
+MAP_CHECK_PERIOD_S = 0.5
 #: A person and the robot (or its box) overlapping by more than this touch [m].
 CONTACT_TOLERANCE_M = 1e-3
 #: Columns a benchmark row gains from :meth:`Pedestrians.metrics`.
@@ -69,6 +76,7 @@ PEOPLE_COLUMNS: tuple[str, ...] = (
     "people_delay_mean_s",
     "people_trips",
     "people_seen_per_m2",
+    "people_yields",
 )
 
 
@@ -83,10 +91,15 @@ class _State:
     """The copyable part: the crowd and what was counted."""
 
     crowd: Crowd
+    #: Box poses (x, y, yaw) on the people's map; a held box is left out (None).
+    map_poses: dict[str, tuple[float, float, float] | None] = field(default_factory=dict)
+    map_updates: int = 0
     touching: set[int] = field(default_factory=set)
     contacts: int = 0
     min_gap_m: float = math.inf
     holding: bool = False
+    held_since_s: float = math.nan  # when the robot's current wait began
+    yields: int = 0  # waits that turned into backing away
 
 
 class Pedestrians:
@@ -103,6 +116,8 @@ class Pedestrians:
         self.box_sizes = box_sizes
         self.s = _State(crowd)
         self._moving = np.zeros((0, 3))  # robot + carried box discs at the last step
+        self._now_s = 0.0
+        self._next_map_check_s = 0.0
 
     def install(self, world: World) -> Pedestrians:
         """Make these people ``world``'s companion and guard its robot; returns self."""
@@ -142,6 +157,7 @@ class Pedestrians:
         robot = world.robot
         assert robot is not None
         dt = world.sim.time_step_s
+        self._now_s = world.time_s
         x, y, _, vx, vy, _ = robot.state()
         held = robot.holding
         moving = [np.array([[x, y, self.robot_radius_m]])]
@@ -151,6 +167,9 @@ class Pedestrians:
             discs = box_discs((bx, by), self.box_sizes[name], byaw)
             (moving if body == held else others).append(discs)
         self._moving = np.vstack(moving)
+        if world.time_s + 1e-9 >= self._next_map_check_s:
+            self._next_map_check_s = world.time_s + MAP_CHECK_PERIOD_S
+            self._refresh_map(world, held)
         extra = np.vstack([self._moving, *others])
         vel = np.zeros((len(extra), 2))
         vel[: len(self._moving)] = (vx, vy)
@@ -162,6 +181,29 @@ class Pedestrians:
             now = set(np.flatnonzero(gaps < -CONTACT_TOLERANCE_M).tolist())
             self.s.contacts += len(now - self.s.touching)
             self.s.touching = now
+
+    def _refresh_map(self, world: World, held: int | None) -> None:
+        """Re-route the people when a box was picked up or came to rest elsewhere: they
+        plan on the static map and every box at rest (where they see it)."""
+        poses: dict[str, tuple[float, float, float] | None] = {}
+        for name, body in world.box_ids.items():
+            poses[name] = None if body == held else world.box_pose(name)
+        old = self.s.map_poses
+        changed = set(poses) != set(old) or any(
+            (p is None) != (old[n] is None)
+            or (p is not None and math.hypot(p[0] - old[n][0], p[1] - old[n][1]) > 0.05)  # type: ignore[index]
+            for n, p in poses.items()
+        )
+        if not changed or self.static is None:
+            return
+        spec = self.s.crowd.spec
+        occupied = self.static.copy()
+        for name, pose in poses.items():
+            if pose is not None:
+                occupied |= rasterize_rectangle(spec, pose[:2], self.box_sizes[name], pose[2])
+        self.s.crowd.set_map(occupied)
+        self.s.map_poses = poses
+        self.s.map_updates += 1
 
     def sensed_discs(self) -> np.ndarray:
         crowd = self.s.crowd
@@ -186,10 +228,11 @@ class Pedestrians:
         plus the turn's ``wz x r``; the command is scaled by the largest factor in [0, 1]
         from which each of them stops short of the people it moves towards.
         """
-        self.s.holding = False
+        was_holding, self.s.holding = self.s.holding, False
         crowd = self.s.crowd
         moving = self._moving
         if not crowd.count or not len(moving) or (vx, vy, wz) == (0.0, 0.0, 0.0):
+            self.s.held_since_s = math.nan
             return vx, vy, wz
         rx = moving[:, 0] - moving[0, 0]
         ry = moving[:, 1] - moving[0, 1]
@@ -205,8 +248,22 @@ class Pedestrians:
             )  # fmt: skip
             scale = min(scale, cap / float(speed[k]))
         if scale >= 1.0:
+            self.s.held_since_s = math.nan
             return vx, vy, wz
         self.s.holding = True
+        if not was_holding or math.isnan(self.s.held_since_s):
+            self.s.held_since_s = self._now_s
+        patience = self.params.yield_after_s
+        if len(moving) == 1 and self._now_s - self.s.held_since_s >= patience > 0:
+            # Waited long enough: someone cannot get past (a person caught between the
+            # robot and a box in a corridor): back away from the nearest person.
+            d = people - moving[0, :2]
+            near = int(np.argmin(np.hypot(d[:, 0], d[:, 1])))
+            away = -d[near] / max(float(np.hypot(*d[near])), 1e-9)
+            if self._now_s - self.s.held_since_s < patience + 1e-9:
+                self.s.yields += 1
+            v = self.params.yield_speed_mps
+            return float(away[0] * v), float(away[1] * v), 0.0
         return vx * scale, vy * scale, wz * scale
 
     # ------------------------------------------------------------------ the record
@@ -220,6 +277,7 @@ class Pedestrians:
             "people_min_gap_m": math.nan,
             "people_delay_mean_s": math.nan,
             "people_trips": 0,
+            "people_yields": 0,
         }
 
     def metrics(self) -> dict[str, Any]:
@@ -233,6 +291,8 @@ class Pedestrians:
             "people_min_gap_m": self.s.min_gap_m if crowd.count else math.nan,
             "people_delay_mean_s": float(crowd.delay_s.mean()) if crowd.count else math.nan,
             "people_trips": len(crowd.trips),
+            "people_yields": self.s.yields,
+            "people_map_updates": self.s.map_updates,
         }
 
 
@@ -305,9 +365,12 @@ def attach_pedestrians(
         for box in scene.boxes:
             discs = box_discs((box.x_m, box.y_m), (box.size_x_m, box.size_y_m), box.yaw_rad)
             avoid.append(discs + np.array([0.0, 0.0, config.spawn_gap_m]))
-        crowd = Crowd.spawn(grid.static, grid.spec, waypoints.xy, config, rng, np.vstack(avoid))
+        # People route round the boxes where they stand (re-routed when one moves).
+        walls_and_boxes = grid.static | grid.boxes_union
+        crowd = Crowd.spawn(walls_and_boxes, grid.spec, waypoints.xy, config, rng, np.vstack(avoid))
     except SceneError:
         return None
     sizes = {b.name: (b.size_x_m, b.size_y_m) for b in scene.boxes}
     people = Pedestrians(crowd, params, robot_radius_m, accel_mps2, sizes, grid.static)
+    people.s.map_poses = {b.name: (b.x_m, b.y_m, b.yaw_rad) for b in scene.boxes}
     return people.install(world)

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from namo_cli.geometry.grid import rasterize_rectangle
 from namo_cli.params import load_params, with_overrides
 from namo_cli.people.crowd import Crowd, CrowdConfig
 from namo_cli.people.pedestrians import Pedestrians, _stopping_speed, attach_pedestrians
@@ -149,3 +150,41 @@ def test_level_none_attaches_no_one() -> None:
         assert world.robot is not None and world.robot.motion_guard is None
     busy = with_overrides(P, ["people.level=busy"]).people
     assert busy.count(40.0) == 4 and busy.count(1.0) == busy.min_count
+
+
+def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
+    scene = _room(4.0)
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    crowd = Crowd.spawn(
+        grid.static, grid.spec, np.array([[3.0, 2.0], [3.0, 3.5]]), CrowdConfig(count=1),
+        np.random.default_rng(0), starts=np.array([[2.0, 2.0]]), first_goals=np.array([1]),
+    )  # fmt: skip
+    people = Pedestrians(crowd, P.people, 0.25, 1.0, {})
+    people._moving = np.array([[1.4, 2.0, 0.25]])  # the robot, 0.1 m short of the person
+    waited = [people.guard(0.5, 0.0, 0.0)]
+    for t in np.arange(0.5, P.people.yield_after_s + 1.0, 0.5):
+        people._now_s = float(t)
+        waited.append(people.guard(0.5, 0.0, 0.0))
+    assert waited[0] == (0.0, 0.0, 0.0)  # first it stops
+    vx, vy, _ = waited[-1]
+    assert vx == pytest.approx(-P.people.yield_speed_mps) and abs(vy) < 1e-9  # then backs off
+    assert people.metrics()["people_yields"] == 1
+    assert people.guard(-0.5, 0.0, 0.0) == (-0.5, 0.0, 0.0)  # moving away is never cut
+
+
+def test_people_re_route_when_a_box_closes_their_way() -> None:
+    scene = _room(4.0)
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    crowd = Crowd.spawn(
+        grid.static, grid.spec, np.array([[1.0, 2.0], [9.0, 2.0]]), CrowdConfig(count=1),
+        np.random.default_rng(0), starts=np.array([[1.0, 2.0]]), first_goals=np.array([1]),
+    )  # fmt: skip
+    straight = crowd.route(0)
+    assert np.allclose(straight[:, 1], 2.0, atol=0.05)  # across the open room
+    wall = grid.static.copy()
+    wall |= rasterize_rectangle(grid.spec, (5.0, 1.5), (0.4, 3.0))  # from the floor to y = 3
+    crowd.set_map(wall)
+    assert crowd.route(0)[:, 1].max() > 3.0  # round the end of the new wall
+    closed = wall | rasterize_rectangle(grid.spec, (5.0, 3.5), (0.4, 1.0))
+    crowd.set_map(closed)  # no way through: the old map stays
+    assert crowd.route(0)[:, 1].max() > 3.0
