@@ -227,7 +227,7 @@ people:                       # pedestrians, both tiers (issue 15); level none =
   safety_margin_m: 0.15       # the robot (and a carried box) stops short of a person by this gap
   yield_after_s: 5.0          # a wait this long turns into backing away from the nearest person
   yield_speed_mps: 0.2
-  delay_k_s_m3: 23.0          # decision: expected delay = k x (density seen)^2 x distance [s]; calibrated on borderline
+  delay_k_s_m: 6.5            # decision: expected delay = k x density seen x distance [s]; calibrated on borderline
 
 people_bench:                 # stage people: Table V (beyond the paper) and the stock-pose delay study
   envs: [a, b, c, d, e, f]

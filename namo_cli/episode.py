@@ -238,7 +238,7 @@ class EpisodeRunner:
         """Expected delay [s] of a distance [m] among the people seen so far, or None."""
         if self.s.density is None:
             return None
-        rho, k = self.s.density.per_m2, self.params.people.delay_k_s_m3
+        rho, k = self.s.density.per_m2, self.params.people.delay_k_s_m
         return lambda length_m: expected_delay_s(length_m, rho, k)
 
     def snapshot(self) -> tuple[Any, _State]:

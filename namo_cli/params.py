@@ -527,10 +527,10 @@ class PeopleParams:
         ge=0,
     )
     yield_speed_mps: float = _p(0.2, "speed of backing away [m/s]", gt=0)
-    delay_k_s_m3: float = _p(
-        23.0,
-        "the decision's expected delay among people: k x (measured density [1/m^2])^2 x "
-        "distance [m], in [s]; k in [s m^3], calibrated on 40 borderline layouts "
+    delay_k_s_m: float = _p(
+        6.5,
+        "the decision's expected delay among people: k x measured density [1/m^2] x "
+        "distance [m], in [s]; k in [s m], calibrated on 40 borderline layouts "
         "(namo_cli/people/density.py); 0 = the decision ignores people",
         ge=0,
     )

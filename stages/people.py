@@ -113,10 +113,10 @@ def run(
             )
     pairs = delay_pairs(episodes)
     write_parquet(out / "delay_pairs.parquet", pairs)
-    text += delay_check_markdown(pairs, params.people.delay_k_s_m3)
+    text += delay_check_markdown(pairs, params.people.delay_k_s_m)
     k_fit = fit_delay_k(pairs) if len(pairs) else float("nan")
     if len(pairs):
-        text += f"\nLeast-squares k on these episodes: {k_fit:.2f} s m^3 (not used: calibrate "
+        text += f"\nLeast-squares k on these episodes: {k_fit:.2f} s m (not used: calibrate "
         text += "on a layout family, never on the evaluation scenes).\n"
     table_path = out / "table5.md"
     write_text(table_path, text)
@@ -125,7 +125,7 @@ def run(
         "episodes": len(episodes),
         "moved_boxes": len(delays),
         "table": str(table_path),
-        "delay_k_fit_s_m3": k_fit,
+        "delay_k_fit_s_m": k_fit,
         "contacts": int(episodes.get("people_contacts", pd.Series(dtype=float)).fillna(0).sum()),
         "social_effect_s": {r["strategy"]: r["difference_s"] for r in effect.to_dict("records")},
     }

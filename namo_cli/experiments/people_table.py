@@ -155,8 +155,8 @@ def plot_stock_delay(delays: pd.DataFrame, path: Path) -> None:
 def delay_pairs(episodes: pd.DataFrame) -> pd.DataFrame:
     """Per episode with people: the realised delay (its execution time minus that of the
     same strategy on the same draw with no one walking, both successful) beside
-    ``rho**2 * L`` (the density the robot saw, squared, times the distance it drove), the
-    regressor of :func:`namo_cli.people.density.expected_delay_s`. Simulated time only."""
+    ``rho * L`` (the density the robot saw times the distance it drove), the regressor
+    of :func:`namo_cli.people.density.expected_delay_s`. Simulated time only."""
     key = ["scene", "strategy", "seed", "social"]
     ok = episodes[episodes["success"]]
     base = ok[ok["level"] == "none"].set_index(key)["execution_s"]
@@ -170,15 +170,15 @@ def delay_pairs(episodes: pd.DataFrame) -> pd.DataFrame:
                 **{c: r[c] for c in key},
                 "level": r["level"],
                 "realised_delay_s": float(r["execution_s"] - base.loc[k]),
-                "rho2_l_m3": float(r["people_seen_per_m2"] ** 2 * r["path_length_m"]),
+                "rho_l_m": float(r["people_seen_per_m2"] * r["path_length_m"]),
             }
         )
     return pd.DataFrame(rows)
 
 
 def fit_delay_k(pairs: pd.DataFrame) -> float:
-    """Least-squares ``k`` [s m^3] of ``realised = k * rho**2 * L`` through the origin."""
-    x = pairs["rho2_l_m3"].to_numpy(float)
+    """Least-squares ``k`` [s m] of ``realised = k * rho * L`` through the origin."""
+    x = pairs["rho_l_m"].to_numpy(float)
     y = pairs["realised_delay_s"].to_numpy(float)
     return float((x * y).sum() / (x * x).sum()) if (x * x).sum() > 0 else 0.0
 
@@ -189,16 +189,16 @@ def delay_check_markdown(pairs: pd.DataFrame, k_s_m: float) -> str:
         return ""
     lines = [
         "",
-        f"## The decision's delay model against the realised delays (k = {k_s_m:g} s m^3)",
+        f"## The decision's delay model against the realised delays (k = {k_s_m:g} s m)",
         "",
         "Realised: execution time with people minus the same draw without (simulated). "
-        "Predicted: k x (density seen)^2 x distance driven. MAE and bias in seconds.",
+        "Predicted: k x density seen x distance driven. MAE and bias in seconds.",
         "",
         "| level | strategy | episodes | realised (s) | predicted (s) | MAE (s) | bias (s) |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (level, strategy), g in pairs.groupby(["level", "strategy"], sort=False):
-        pred = k_s_m * g["rho2_l_m3"].to_numpy(float)
+        pred = k_s_m * g["rho_l_m"].to_numpy(float)
         real = g["realised_delay_s"].to_numpy(float)
         lines.append(
             f"| {level} | {strategy} | {len(g)} | {real.mean():.1f} | {pred.mean():.1f} "

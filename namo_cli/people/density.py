@@ -9,18 +9,19 @@ learns how busy the building is as it drives, and the decision uses what it has 
 far, never the simulation's setting.
 
 Expected delay (a documented model, not a learned one). People cost a robot time in
-proportion to the distance it drives among them, and more than in proportion to their
-density: where people are many they slow each other (queues in a 1 m corridor, a door
-held), and the robot waits for the queue, not for one person:
+proportion to the distance it drives among them and to how many there are:
 
-    delay_s(L) = k * rho**2 * L
+    delay_s(L) = k * rho * L
 
-with ``k`` [s m^3] (``people.delay_k_s_m3``) calibrated on a layout family that is not an
-evaluation scene: 40 ``borderline`` layouts, one draw each, priority bypass at every
-level (``namo people --envs borderline_0,... --strategies bypass``), the extra execution
-time with people over the same draw without them against ``rho**2 * L``, least squares
-through the origin: k = 23 s m^3 (MAE 6.1 s; with the density to the first power no
-single k fitted both levels: 0.7 at light, 7.4 at busy). The model is applied to every
+with ``k`` [s m] (``people.delay_k_s_m``) calibrated on a layout family that is not an
+evaluation scene: 40 ``borderline`` layouts, one draw each, priority bypass at light and
+busy (``namo people --envs borderline_0,... --strategies bypass``), the extra execution
+time with people over the same draw without them against ``rho * L``, least squares
+through the origin: k = 6.5 s m (MAE 7.5 s; mean bias +1.9 s at busy, -1.6 s at light;
+the realised delays are skewed: median 2.0 s and 11.7 s, mean 6.9 s and 16.8 s). An
+earlier people model, which routed through boxes and pressed against them, fitted
+``rho**2`` better (k = 23 s m^3); with box-aware routing and yielding the square fits
+worse (light biased by -5.2 s) and the first power is used. The model is applied to every
 metre an option drives: the detour for bypass; the approach, the pull and the rest of the
 way for removal. Table V checks it against the realised delays on the evaluation scenes.
 """
@@ -79,9 +80,9 @@ class DensityEstimate:
         return self.people_seen / self.area_seen_m2 if self.area_seen_m2 > 0 else 0.0
 
 
-def expected_delay_s(length_m: float, density_per_m2: float, k_s_m3: float) -> float:
-    """``k * rho**2 * L`` [s]: the expected extra time of driving ``length_m`` [m] among
+def expected_delay_s(length_m: float, density_per_m2: float, k_s_m: float) -> float:
+    """``k * rho * L`` [s]: the expected extra time of driving ``length_m`` [m] among
     ``density_per_m2`` people per m^2 (``inf`` length gives ``inf``)."""
     if math.isinf(length_m):
         return math.inf
-    return k_s_m3 * density_per_m2**2 * max(length_m, 0.0)
+    return k_s_m * density_per_m2 * max(length_m, 0.0)

@@ -49,7 +49,7 @@ def test_density_is_people_seen_over_area_seen() -> None:
 
 def test_the_delay_term_is_added_to_both_options_by_distance_driven() -> None:
     def delay(length_m: float) -> float:
-        return expected_delay_s(length_m, 0.2, 10.0)  # 10 x 0.04 = 0.4 s per metre
+        return expected_delay_s(length_m, 0.2, 2.0)  # 2 x 0.2 = 0.4 s per metre
 
     assert delay(10.0) == pytest.approx(4.0) and delay(math.inf) == math.inf
     parts = {"detour_length_m": 10.0, "rest_length_m": 3.0}
