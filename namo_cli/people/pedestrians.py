@@ -61,6 +61,7 @@ from namo_cli.people.crowd import Crowd, CrowdConfig, box_discs, surface_gaps
 from namo_cli.people.waypoints import WaypointConfig, find_waypoints
 from namo_cli.scenes.raster import SceneGrid
 from namo_cli.scenes.scene import Scene
+from namo_cli.sim.diffdrive import DiffDriveRobot
 from namo_cli.sim.world import World
 
 #: How often the people look whether a box moved, to re-route [s].
@@ -117,11 +118,16 @@ class Pedestrians:
         self.s = _State(crowd)
         self._moving = np.zeros((0, 3))  # robot + carried box discs at the last step
         self._now_s = 0.0
+        self._yaw = 0.0
+        #: The base moves only along its heading (a differential drive): backing away is
+        #: then along it too.
+        self.along_heading = False
         self._next_map_check_s = 0.0
 
     def install(self, world: World) -> Pedestrians:
         """Make these people ``world``'s companion and guard its robot; returns self."""
         assert world.robot is not None
+        self.along_heading = isinstance(world.robot, DiffDriveRobot)
         world.companion = self
         world.robot.motion_guard = self.guard
         return self
@@ -158,6 +164,7 @@ class Pedestrians:
         assert robot is not None
         dt = world.sim.time_step_s
         self._now_s = world.time_s
+        self._yaw = robot.state()[2]
         x, y, _, vx, vy, _ = robot.state()
         held = robot.holding
         moving = [np.array([[x, y, self.robot_radius_m]])]
@@ -260,6 +267,9 @@ class Pedestrians:
             d = people - moving[0, :2]
             near = int(np.argmin(np.hypot(d[:, 0], d[:, 1])))
             away = -d[near] / max(float(np.hypot(*d[near])), 1e-9)
+            if self.along_heading:
+                h = np.array([math.cos(self._yaw), math.sin(self._yaw)])
+                away = h * (1.0 if float(away @ h) >= 0.0 else -1.0)
             if self._now_s - self.s.held_since_s < patience + 1e-9:
                 self.s.yields += 1
             v = self.params.yield_speed_mps

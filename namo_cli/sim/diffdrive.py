@@ -106,7 +106,8 @@ class DiffDriveRobot(HolonomicRobot):
         self._send(v_exec * math.cos(yaw), v_exec * math.sin(yaw), w_exec)
         if self.motion_guard is not None and v_exec != 0.0:
             # held back: the limiter continues from what the base was allowed to do
-            share = math.hypot(self._last[0], self._last[1]) / abs(v_exec)
+            along = self._last[0] * math.cos(yaw) + self._last[1] * math.sin(yaw)
+            share = along / v_exec  # signed: the guard may have reversed it (backing away)
             self._vw = (v * min(share, 1.0), omega if self._last[2] != 0.0 else 0.0)
         return self._vw
 
