@@ -84,6 +84,7 @@ train_stock:                  # stage train-stock (appendix B; PPO of SB3 / sb3-
     steps: 700000
     actor_lr: 0.0003
     critic_lr: 0.001
+    terminal_social_weight: 0.0   # eq. (1) as printed: success pays 0
   improved:                   # what ../shared/notes/stock-rl.md points to
     algorithm: maskable_ppo   # refused moves masked in training and at inference
     encoder: improved         # 4 px patchify + strided conv, no pooling: 10x10 cells of 8 px
@@ -95,6 +96,11 @@ train_stock:                  # stage train-stock (appendix B; PPO of SB3 / sb3-
     steps: 700000
     actor_lr: 0.0003
     critic_lr: 0.001
+    # DEPARTURE from eq. (1) as printed (success pays 0): w scost, the success step pays
+    # -10 x social cost of the final pose, so the return weighs where the box ends.
+    # 10 steps = stock.social_weight_m (1 m) / one 4 px move (0.1 m): the search
+    # baseline's distance-vs-social trade-off, chosen by reasoning, not on eval scenes.
+    terminal_social_weight: 10.0
 
 eval_stock:                   # stage eval-stock (Table I, Fig. 6)
   n: 300                      # on the Fig. 4 environments, unseen in training

@@ -193,6 +193,12 @@ class StockPolicyParams:
     steps: int = _p(700_000, "total environment steps of training", ge=1)
     actor_lr: float = _p(3e-4, "actor learning rate (appendix B)", gt=0)
     critic_lr: float = _p(1e-3, "critic learning rate (appendix B)", gt=0)
+    terminal_social_weight: float = _p(
+        0.0,
+        "w scost only: the success step also pays -weight x social cost of the final pose "
+        "[reward units = steps]; 0 = eq. (1) as printed (success pays 0)",
+        ge=0,
+    )
 
 
 @dataclass(frozen=True)
@@ -213,6 +219,13 @@ class ImprovedStockPolicyParams(StockPolicyParams):
     )
     mask_revisits: bool = _p(
         True, "maskable_ppo: also mask moves back to a visited pose (no cycles), train and use"
+    )
+    terminal_social_weight: float = _p(
+        10.0,
+        "w scost only: the success step also pays -weight x social cost of the final pose "
+        "[reward units = steps]; 10 = stock.social_weight_m (1 m) / one 4 px move (0.1 m), "
+        "the search baseline's trade-off; a departure from eq. (1) as printed",
+        ge=0,
     )
 
 
@@ -558,8 +571,9 @@ class PeopleBenchParams:
     levels: tuple[str, ...] = _p(["none", "light", "busy"], "people.level of each row group")
     social: tuple[bool, ...] = _p([True, False], "stock.social of each row group (w/ w/o scost)")
     strategies: tuple[str, ...] = _p(
-        ["bypass", "removal", "ours", "oracle"], "strategies (bypass runs only w scost: "
-        "it never places a box, so the social cost cannot change it)"
+        ["bypass", "removal", "ours", "oracle"],
+        "strategies (bypass runs only w scost: "
+        "it never places a box, so the social cost cannot change it)",
     )
     n: int = _p(100, "episodes per scene, level, social setting and strategy", ge=1)
     tier: Literal["simple", "realistic"] = _p("simple", "the platform")

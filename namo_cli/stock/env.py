@@ -9,7 +9,10 @@ local maps around the candidate, channel first, ``(3, 80, 80) uint8`` in {0, 255
 * ``-5`` when the move would put the envelope on an obstacle or unseen space; the move
   is refused and the candidate stays, so it is always a clear pose;
 * ``0``, and the episode ends, when both constraints of III-B hold (clear and off the
-  dilated path);
+  dilated path); with ``terminal_social_weight`` ``w`` > 0 and ``w scost``, that success
+  step pays ``-w x social cost`` at the final pose instead: a departure from eq. (1) as
+  printed (the ``improved`` configuration), without which the pose the box ends on never
+  enters the return (``paper`` keeps ``w = 0``; ``w/o scost`` ignores ``w``);
 * otherwise ``p_soc(x, y) + p_step``: ``-social cost`` at the new pose (``w scost``; 0
   ``w/o scost``) and ``p_step = -1``.
 
@@ -252,6 +255,9 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         indices: Situations of ``bank`` to draw from (e.g. the feasible ones); all if None.
         mask_revisits: :meth:`action_masks` also masks moves back to a pose visited in
             this episode (a memoryless deterministic policy cannot cycle then).
+        terminal_social_weight: ``w``: with ``social``, the success step pays ``-w x``
+            the social cost of the final pose [reward units, i.e. steps]; 0 = eq. (1) as
+            printed. Ignored without ``social``.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
@@ -267,6 +273,7 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         step_penalty: float = -1.0,
         indices: np.ndarray | None = None,
         mask_revisits: bool = False,
+        terminal_social_weight: float = 0.0,
     ) -> None:
         if bank is None:
             from namo_cli.stock.situations import demo_bank
@@ -280,6 +287,9 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         self.refusal_penalty = float(refusal_penalty)
         self.step_penalty = float(step_penalty)
         self.mask_revisits = bool(mask_revisits)
+        if terminal_social_weight < 0:
+            raise ValueError(f"terminal_social_weight must be >= 0, got {terminal_social_weight}")
+        self.terminal_social_weight = float(terminal_social_weight)
         self.visited: set[tuple[int, int]] = set()
         self.indices = np.arange(len(bank)) if indices is None else np.asarray(indices)
         if self.indices.size == 0:
@@ -320,10 +330,19 @@ class StockRegionEnv(gym.Env[np.ndarray, np.int64]):
         self.visited.add(self.offset)
         if local.is_valid(a, b):
             info = {"refused": False, "valid": True, "offset": self.offset}
-            return local.observation(a, b), 0.0, True, False, info
+            return local.observation(a, b), self.success_reward(a, b), True, False, info
         p_soc = -local.social_at(a, b) if self.social else 0.0
         info = {"refused": False, "valid": False, "offset": self.offset}
         return local.observation(a, b), p_soc + self.step_penalty, False, False, info
+
+    def success_reward(self, a: int, b: int) -> float:
+        """Reward of the step that reaches the valid pose at lattice offset ``(a, b)``.
+
+        ``-terminal_social_weight x social cost`` there with ``social``, else 0 (eq. 1).
+        """
+        if not self.social or self.terminal_social_weight == 0.0 or self.local is None:
+            return 0.0
+        return -self.terminal_social_weight * self.local.social_at(a, b)
 
     def action_masks(self) -> np.ndarray:
         """``(4,) bool`` moves that are not refused (for sb3-contrib's MaskablePPO);

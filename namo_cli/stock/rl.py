@@ -66,6 +66,8 @@ class PolicyInfo:
         max_steps: ``N``.
         window_px: Observation side [px].
         steps_trained: Environment steps of training.
+        terminal_social_weight: Weight of the final pose's social cost in the success
+            reward it was trained with (0: eq. 1 as printed, or ``w/o scost``).
     """
 
     config: str
@@ -78,6 +80,7 @@ class PolicyInfo:
     window_px: int
     steps_trained: int = 0
     mask_revisits: bool = False
+    terminal_social_weight: float = 0.0
 
 
 def add_policy_info(path: Path, info: PolicyInfo) -> None:

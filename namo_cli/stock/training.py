@@ -5,7 +5,9 @@ the trained SB3 model and its training curve; it writes nothing but the checkpoi
 is asked for (the stage writes the artifacts). ``paper`` runs SB3's PPO on every
 situation; ``improved`` runs sb3-contrib's MaskablePPO on the situations that admit a
 valid pose within N moves (the environment's ``action_masks`` in training, the same
-masks at use).
+masks at use). A ``w scost`` policy's success step pays ``-terminal_social_weight x``
+the final pose's social cost (0 for ``paper``: eq. 1 as printed; 10 for ``improved``);
+``w/o scost`` never sees it.
 
 The curve has one row per rollout (episode reward, success and refusal rates of the
 training episodes, speed) and, every ``validate_every_steps``, the deterministic success
@@ -71,6 +73,10 @@ class PolicyConfig:
     def mask_revisits(self) -> bool:
         return self.masked and self.section.mask_revisits
 
+    def terminal_social_weight(self, social: bool) -> float:
+        """The success step's weight on the final pose's social cost (0 w/o scost)."""
+        return float(self.section.terminal_social_weight) if social else 0.0
+
     def info(self, social: bool, steps_trained: int) -> PolicyInfo:
         """What the policy file records."""
         return PolicyInfo(
@@ -84,6 +90,7 @@ class PolicyConfig:
             window_px=self.window_px,
             steps_trained=steps_trained,
             mask_revisits=self.mask_revisits,
+            terminal_social_weight=self.terminal_social_weight(social),
         )
 
 
@@ -262,6 +269,7 @@ def _make_env(
             max_steps=config.max_steps,
             indices=indices,
             mask_revisits=config.mask_revisits,
+            terminal_social_weight=config.terminal_social_weight(social),
         )
         return Monitor(env, info_keywords=("valid",))
 
