@@ -119,6 +119,7 @@ class Pedestrians:
         self._moving = np.zeros((0, 3))  # robot + carried box discs at the last step
         self._now_s = 0.0
         self._yaw = 0.0
+        self._actual = (0.0, 0.0)  # the base's measured velocity at the last step [m/s]
         #: The base moves only along its heading (a differential drive): backing away is
         #: then along it too.
         self.along_heading = False
@@ -166,6 +167,7 @@ class Pedestrians:
         self._now_s = world.time_s
         self._yaw = robot.state()[2]
         x, y, _, vx, vy, _ = robot.state()
+        self._actual = (vx, vy)
         held = robot.holding
         moving = [np.array([[x, y, self.robot_radius_m]])]
         others = []
@@ -254,6 +256,13 @@ class Pedestrians:
                 margin, accel,
             )  # fmt: skip
             scale = min(scale, cap / float(speed[k]))
+        # The base may not go where it is sent (sliding along a wall drops the blocked
+        # component): what it does now is checked too, and cut in the same proportion.
+        ax, ay = self._actual
+        actual = math.hypot(ax, ay)
+        if actual > 1e-3:
+            cap = _stopping_speed(moving, people, radii, ax / actual, ay / actual, margin, accel)
+            scale = min(scale, cap / actual)
         if scale >= 1.0:
             self.s.held_since_s = math.nan
             return vx, vy, wz
