@@ -231,6 +231,7 @@ people:                       # pedestrians, both tiers (issue 15); level none =
   radius_m: 0.25
   spawn_clearance_m: 1.0      # from the robot's start
   safety_margin_m: 0.15       # the robot (and a carried box) stops short of a person by this gap
+  realistic_follower: guard   # guard | dwa (experimental: steps aside, but more wall contacts)
   yield_after_s: 5.0          # a wait this long turns into backing away from the nearest person
   yield_speed_mps: 0.2
   delay_k_s_m: 6.5            # decision: expected delay = k x density seen x distance [s]; calibrated on borderline

@@ -533,6 +533,12 @@ class PeopleParams:
         "[m]; it brakes at its acceleration limit to stop short of it",
         ge=0,
     )
+    realistic_follower: Literal["guard", "dwa"] = _p(
+        "guard",
+        "realistic tier among people: guard (drive_path under the motion guard: waits, "
+        "backs away) or dwa (namo_cli/people/dwa_drive.py: also steps aside; in busy B/C "
+        "it held the robot back 2-15x less but won no success and touched walls more)",
+    )
     yield_after_s: float = _p(
         5.0,
         "a wait of the robot (no box held) this long turns into backing away from the "

@@ -23,6 +23,8 @@ import numpy as np
 
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.params import Params
+from namo_cli.people.dwa_drive import drive_path_among_people
+from namo_cli.people.pedestrians import Pedestrians
 from namo_cli.platforms.base import Monitor, Recovery, StepHook
 from namo_cli.removal.diffdrive import LOOK_FRAMES, execute_realistic_removal
 from namo_cli.removal.diffdrive_plan import plan_realistic_removal
@@ -128,6 +130,14 @@ class RealisticPlatform:
 
     def follow(self, path_xy: np.ndarray, monitor: Monitor, budget_s: float) -> str:
         p = self.params
+        people = self.world.companion
+        if isinstance(people, Pedestrians) and p.people.realistic_follower == "dwa":
+            result = drive_path_among_people(
+                self.world, self.world.base, self.perception, path_xy, p.realistic, p.sim,
+                people, static=people.obstacles(self.world, tuple(path_xy[-1])),
+                spec=people.crowd.spec, budget_s=budget_s, monitor=monitor,
+            )  # fmt: skip
+            return result.reason
         result = drive_path(
             self.world,
             self.world.base,
