@@ -205,6 +205,19 @@ def run(params: Params, root: Path) -> dict[str, Any]:
             f"![strategies on environment f, seed {seed}]({panels.name})",
             "",
         ]
+    table5 = paths.stage_dir("people") / "table5.md"
+    lines += ["## Table V: among pedestrians (beyond the paper)", ""]
+    if table5.exists():
+        # Its own sections (whether the social cost reduces the delay imposed on people,
+        # the delay model against the realised delays) come with it, one level down.
+        body = table5.read_text(encoding="utf-8").split("\n", 1)[-1]
+        lines += [body.replace("\n## ", "\n### ").strip(), ""]
+        lines += [
+            f"![the delay each stock pose imposes on passers-by]({name})"
+            for name in _copy_figures(paths.stage_dir("people"), "fig_stock_delay.png", out)
+        ] + [""]
+    else:
+        lines += ["Not run yet: `namo people` makes it.", ""]
     report = out / "report.md"
     write_text(report, "\n".join(lines) + "\n")
     result = {"report": str(report), "figures": figures + footprints}
@@ -212,7 +225,11 @@ def run(params: Params, root: Path) -> dict[str, Any]:
         episodes_path,
         *(
             p
-            for p in (table1, *sorted(paths.stage_dir("train-cost").glob("metrics*.json")))
+            for p in (
+                table1,
+                table5,
+                *sorted(paths.stage_dir("train-cost").glob("metrics*.json")),
+            )
             if p.exists()
         ),
     ]
