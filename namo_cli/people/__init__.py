@@ -11,7 +11,6 @@ from namo_cli.people.local_planner import (
     LocalCommand,
     LocalPlannerConfig,
     local_velocity,
-    pull_may_proceed,
     static_clearance,
 )
 from namo_cli.people.stock_delay import (
@@ -37,7 +36,6 @@ __all__ = [
     "episode_stock_delays",
     "find_waypoints",
     "local_velocity",
-    "pull_may_proceed",
     "static_clearance",
     "stock_pose_delay",
     "summarise_stock_delay",

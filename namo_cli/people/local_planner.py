@@ -33,9 +33,8 @@ The admissible candidate of least cost is the command. When the preferred veloci
 would bring the robot towards a person, the cost makes it slow down, step aside or
 stop (``waiting``) until the way is clear.
 
-A pull (the robot drags a box) does not steer around people: :func:`pull_may_proceed`
-says whether it may continue, or must pause because a person is, or is about to be,
-within ``pull_margin_m`` of the robot or the carried box.
+A pull (the robot drags a box) does not steer around people: the motion guard of
+:mod:`namo_cli.people.pedestrians` pauses it while it would move the box towards someone.
 
 Call :func:`local_velocity` every ``control_period_s`` and integrate its command over
 that period; its acceleration bound holds only then.
@@ -78,8 +77,6 @@ class LocalPlannerConfig:
         n_rings: Magnitudes of the velocity samples in the window.
         max_deviation_m: The robot keeps within this distance of the path [m].
         relevance_m: People farther than this are ignored [m].
-        pull_margin_m: A pull pauses when a person comes within this gap [m].
-        pull_horizon_s: How far ahead a pull looks at people's motion [s].
     """
 
     radius_m: float = 0.25
@@ -97,8 +94,6 @@ class LocalPlannerConfig:
     n_rings: int = 3
     max_deviation_m: float = 1.0
     relevance_m: float = 6.0
-    pull_margin_m: float = 0.5
-    pull_horizon_s: float = 1.0
 
     def __post_init__(self) -> None:
         positive = (
@@ -116,8 +111,8 @@ class LocalPlannerConfig:
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ParamsError(f"local_planner.{name} must be > 0")
-        if self.safety_margin_m < 0 or self.pull_margin_m < 0 or self.pull_horizon_s < 0:
-            raise ParamsError("local_planner: margins and pull_horizon_s must be >= 0")
+        if self.safety_margin_m < 0:
+            raise ParamsError("local_planner: safety_margin_m must be >= 0")
         if self.n_headings < 4 or self.n_rings < 1:
             raise ParamsError("local_planner: need n_headings >= 4 and n_rings >= 1")
 
@@ -422,50 +417,3 @@ def local_velocity(
         deviation_m=deviation,
         path_visible=visible,
     )
-
-
-def pull_may_proceed(
-    robot_xy: np.ndarray,
-    carried_discs: np.ndarray,
-    people_xy: np.ndarray,
-    people_vel: np.ndarray,
-    people_radii: np.ndarray,
-    config: LocalPlannerConfig,
-) -> bool:
-    """Whether a pull in progress may go on: no person within ``pull_margin_m``, now or soon.
-
-    People are predicted at constant velocity over ``pull_horizon_s`` (and also taken
-    where they stand); the robot and the box are taken where they are, since a pull is
-    slow.
-
-    Args:
-        robot_xy: ``(2,)`` robot centre [m]; its disc has ``config.radius_m``.
-        carried_discs: ``(M, 3)`` rows ``(x, y, radius)`` [m] covering the carried box
-            (``namo_cli.people.crowd.box_discs``).
-        people_xy: ``(P, 2)`` people's centres [m].
-        people_vel: ``(P, 2)`` their velocities [m/s].
-        people_radii: ``(P,)`` their radii [m].
-        config: Margins.
-
-    Returns:
-        False when the pull must pause.
-    """
-    q = np.asarray(people_xy, dtype=float).reshape(-1, 2)
-    if not len(q):
-        return True
-    u = np.asarray(people_vel, dtype=float).reshape(-1, 2)
-    rq = np.asarray(people_radii, dtype=float).reshape(-1)
-    robot = np.array([[*np.asarray(robot_xy, dtype=float).reshape(2), config.radius_m]])
-    discs = np.vstack([robot, np.asarray(carried_discs, dtype=float).reshape(-1, 3)])
-    steps = max(1, math.ceil(config.pull_horizon_s / _DT_SAMPLE_S))
-    times = np.linspace(0.0, config.pull_horizon_s, steps + 1)
-    future = q[None, :, :] + times[:, None, None] * u[None, :, :]  # (T, P, 2)
-    gap = (
-        np.hypot(
-            future[:, :, None, 0] - discs[None, None, :, 0],
-            future[:, :, None, 1] - discs[None, None, :, 1],
-        )
-        - rq[None, :, None]
-        - discs[None, None, :, 2]
-    )
-    return bool(gap.min() >= config.pull_margin_m)

@@ -13,11 +13,10 @@ from namo_cli.errors import ParamsError
 from namo_cli.geometry.astar import shortest_path
 from namo_cli.geometry.grid import GridSpec, rasterize_aabb
 from namo_cli.geometry.inflate import inflate
-from namo_cli.people.crowd import Crowd, CrowdConfig, box_discs
+from namo_cli.people.crowd import Crowd, CrowdConfig
 from namo_cli.people.local_planner import (
     LocalPlannerConfig,
     local_velocity,
-    pull_may_proceed,
     static_clearance,
 )
 
@@ -233,19 +232,6 @@ def test_path_behind_a_wall_is_reported_lost() -> None:
     seen = local_velocity([1.0, 3.6], [0, 0], path, clear, spec, none, none, [], CFG)
     assert not lost.path_visible
     assert seen.path_visible
-
-
-def test_pull_pauses_for_people_near_robot_or_box() -> None:
-    robot = np.array([2.0, 2.0])
-    box = box_discs((2.6, 2.0), (0.4, 0.4))
-    still = np.zeros((1, 2))
-    assert pull_may_proceed(robot, box, [[5.0, 2.0]], still, [0.25], CFG)
-    assert not pull_may_proceed(robot, box, [[3.4, 2.0]], still, [0.25], CFG)  # by the box
-    assert not pull_may_proceed(robot, box, [[2.0, 1.2]], still, [0.25], CFG)  # by the robot
-    # Walking towards the box fast: far now, within the margin within the horizon.
-    assert not pull_may_proceed(robot, box, [[4.5, 2.0]], [[-1.3, 0.0]], [0.25], CFG)
-    assert pull_may_proceed(robot, box, [[4.5, 2.0]], [[1.3, 0.0]], [0.25], CFG)
-    assert pull_may_proceed(robot, box, np.zeros((0, 2)), np.zeros((0, 2)), [], CFG)
 
 
 def test_config_rejects_bad_values() -> None:
