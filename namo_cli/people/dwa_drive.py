@@ -50,7 +50,15 @@ import numpy as np
 
 from namo_cli.geometry.grid import GridSpec
 from namo_cli.params import RealisticParams, RobotParams, SimParams
-from namo_cli.people.dwa_follow import DwaFollowConfig, _densify, _PlainCommand, planner_config
+from namo_cli.people.dwa_follow import (
+    MAX_SEGMENT_M,
+    STAND_MPS,
+    DwaFollowConfig,
+    PlainCommand,
+    densify,
+    planner_config,
+    window_target,
+)
 from namo_cli.people.local_planner import local_velocity, static_clearance
 from namo_cli.people.pedestrians import Pedestrians
 from namo_cli.sim.diffdrive import DiffDriveRobot
@@ -59,11 +67,6 @@ from namo_cli.sim.follower import FollowResult, Polyline
 from namo_cli.sim.noise import Perception
 from namo_cli.sim.robot import wrap_angle
 from namo_cli.sim.world import World
-
-_MAX_SEGMENT_M = 0.2
-"""Longest path segment handed to the planner [m] (as ``follow_path_among_people``)."""
-_STAND_MPS = 0.02
-"""A desired speed below this is standing: no turning either [m/s]."""
 
 
 @dataclass(frozen=True)
@@ -116,7 +119,7 @@ def unicycle_command(
         config: Gain and turn thresholds.
     """
     speed = float(math.hypot(v_des[0], v_des[1]))
-    if speed < _STAND_MPS:
+    if speed < STAND_MPS:
         return 0.0, 0.0, False
     e = wrap_angle(math.atan2(v_des[1], v_des[0]) - yaw_rad)
     if abs(e) > config.turn_in_place_rad:
@@ -178,8 +181,8 @@ def drive_path_among_people(
     clear = static_clearance(static, spec)
     retreat = config.window.max_retreat_mps
     path = Polyline(path_xy)
-    points = _densify(np.array(path.points, dtype=np.float64), _MAX_SEGMENT_M)
-    plain = _PlainCommand(path, rp, sim)
+    points = densify(np.array(path.points, dtype=np.float64), MAX_SEGMENT_M)
+    plain = PlainCommand(path, rp, sim)
     dt = sim.time_step_s
     period_steps = max(1, round(cfg.control_period_s / dt))
     tol = sim.goal_tolerance_m
@@ -231,20 +234,7 @@ def drive_path_among_people(
             if use_plain and command.path_visible:
                 plain.reset()
             use_plain = not command.path_visible
-            target = command.velocity_mps
-            # Only for a person in view, and not at the path's end (dwa_follow's rule).
-            if (
-                retreat is not None
-                and math.isfinite(command.min_gap_m)
-                and path.length_m - s > cfg.lookahead_m
-            ):
-                along = target[0] * tx + target[1] * ty
-                if along < -retreat:
-                    target = target + (-retreat - along) * np.array([tx, ty])
-            standing = not command.reached and math.hypot(*target) < _STAND_MPS
-            waiting = command.min_gap_m < cfg.comfort_margin_m or (
-                standing and math.isfinite(command.min_gap_m)
-            )
+            target, waiting = window_target(command, (tx, ty), path.length_m - s, cfg, retreat)
         v_des = np.array(plain(x, y, s, seg, err, tx, ty)) if use_plain else target
         v, omega, turning = unicycle_command(v_des, yaw, base, turning, config)
         held = world.held_s

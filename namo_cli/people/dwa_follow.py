@@ -49,7 +49,12 @@ import numpy as np
 
 from namo_cli.geometry.grid import GridSpec
 from namo_cli.params import PeopleParams, RobotParams, SimParams
-from namo_cli.people.local_planner import LocalPlannerConfig, local_velocity, static_clearance
+from namo_cli.people.local_planner import (
+    LocalCommand,
+    LocalPlannerConfig,
+    local_velocity,
+    static_clearance,
+)
 from namo_cli.people.pedestrians import Pedestrians
 from namo_cli.sim.follower import FollowResult, Polyline
 from namo_cli.sim.robot import HolonomicRobot, wrap_angle
@@ -61,10 +66,13 @@ _BRAKE_FRACTION = 0.8
 """Share of the acceleration limit the plain follower's end-of-path profile brakes with."""
 _REST_SPEED_MPS = 0.01
 """The base counts as at rest below this speed [m/s]."""
-_MAX_SEGMENT_M = 0.2
-"""Longest path segment handed to the planner [m]: its projection searches the segments
-that start within a window of the *start* of the last one, so a segment longer than the
-window would hold the robot on it for good (A* paths have cell-long segments)."""
+MAX_SEGMENT_M = 0.2
+"""Longest path segment handed to the planner [m]: it projects the robot segment by
+segment within a window of arc, so short segments keep that search fine (a segment
+longer than the window once held the robot on it, before ``_project`` measured the
+window from the segment's end; A* paths have cell-long segments anyway)."""
+STAND_MPS = 0.02
+"""A commanded speed below this is standing [m/s]."""
 
 
 @dataclass(frozen=True)
@@ -120,7 +128,7 @@ def planner_config(
     )
 
 
-class _PlainCommand:
+class PlainCommand:
     """``follow_path``'s command (carrot plus PID on the cross-track error), with its state."""
 
     def __init__(self, path: Polyline, robot_params: RobotParams, sim_params: SimParams) -> None:
@@ -230,8 +238,8 @@ def _follow(
 ) -> FollowResult:
     """:func:`follow_path_among_people` with the clearance map and planner config built."""
     path = Polyline(path_xy)
-    points = _densify(np.array(path.points, dtype=np.float64), _MAX_SEGMENT_M)
-    plain = _PlainCommand(path, robot_params, sim_params)
+    points = densify(np.array(path.points, dtype=np.float64), MAX_SEGMENT_M)
+    plain = PlainCommand(path, robot_params, sim_params)
     dt = sim_params.time_step_s
     period_steps = max(1, round(cfg.control_period_s / dt))
     budget = sim_params.episode_budget_s if budget_s is None else budget_s
@@ -287,23 +295,7 @@ def _follow(
             if use_plain and command.path_visible:
                 plain.reset()
             use_plain = not command.path_visible
-            target = command.velocity_mps
-            # Only for a person in view, and not at the path's end: past it (a step aside
-            # near the goal) the way back to the goal is backwards along the path.
-            if (
-                retreat is not None
-                and math.isfinite(command.min_gap_m)
-                and path.length_m - s > cfg.lookahead_m
-            ):
-                along = target[0] * tx + target[1] * ty
-                if along < -retreat:
-                    target = target + (-retreat - along) * np.array([tx, ty])
-            # Standing for a person, or giving way to one close by, is waiting; standing
-            # with no one about is not.
-            standing = not command.reached and math.hypot(*target) < 0.02
-            waiting = command.min_gap_m < cfg.comfort_margin_m or (
-                standing and math.isfinite(command.min_gap_m)
-            )
+            target, waiting = window_target(command, (tx, ty), path.length_m - s, cfg, retreat)
         vx, vy = plain(x, y, s, seg, err, tx, ty) if use_plain else (target[0], target[1])
         held = world.held_s
         robot.command(float(vx), float(vy), -_YAW_GAIN * wrap_angle(yaw - yaw0))
@@ -331,7 +323,43 @@ def _follow(
     return FollowResult(reason == "reached", reason, world.time_s - t0, (x, y), max_cross)
 
 
-def _densify(points: np.ndarray, max_len_m: float) -> np.ndarray:
+def window_target(
+    command: LocalCommand,
+    tangent: tuple[float, float],
+    left_m: float,
+    cfg: LocalPlannerConfig,
+    retreat_mps: float | None,
+) -> tuple[np.ndarray, bool]:
+    """The planner's velocity with the no-backing-off rule, and whether it is a wait.
+
+    Args:
+        command: The planner's command of this control period.
+        tangent: Unit tangent of the path where the robot projects on it.
+        left_m: Path length left from that point [m].
+        cfg: The planner's configuration (lookahead, comfort margin).
+        retreat_mps: Largest speed backwards along the path (None: no limit).
+
+    Returns:
+        The target velocity ``(2,)`` [m/s], and True when following it is waiting for
+        people (standing for one, or giving way to one close by; standing with no one
+        about is not).
+    """
+    target = command.velocity_mps
+    tx, ty = tangent
+    # Only for a person in view, and not at the path's end: past it (a step aside near
+    # the goal) the way back to the goal is backwards along the path.
+    if retreat_mps is not None and math.isfinite(command.min_gap_m) and left_m > cfg.lookahead_m:
+        along = target[0] * tx + target[1] * ty
+        if along < -retreat_mps:
+            target = target + (-retreat_mps - along) * np.array([tx, ty])
+    standing = not command.reached and math.hypot(*target) < STAND_MPS
+    waiting = command.min_gap_m < cfg.comfort_margin_m or (
+        standing and math.isfinite(command.min_gap_m)
+    )
+    return target, waiting
+
+
+def densify(points: np.ndarray, max_len_m: float) -> np.ndarray:
     """``(N, 2)`` polyline -> the same polyline with no segment longer than ``max_len_m``."""
     if len(points) < 2:
         return np.vstack([points, points])
