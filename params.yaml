@@ -187,7 +187,7 @@ benchmark:                    # stage benchmark (Tables II and III)
   n_realistic: 10             # the paper's Gazebo tier: 10
   envs: [a, b, c, d, e, f]
   envs_realistic: [A, B, C]
-  strategies: [bypass, removal, ours, oracle]
+  strategies: [bypass, removal, detour_first, ours, oracle]   # detour_first: namosim's agent
   workers: 0                  # 0 = the CPU count
 
 realistic:                    # the realistic tier (IV-B: Gazebo + Jackal); each noise 0 = off

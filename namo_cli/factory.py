@@ -28,6 +28,7 @@ from namo_cli.platforms.tiers import tier_spec
 from namo_cli.stock.proposers import StockProposer
 from namo_cli.strategies import (
     BypassStrategy,
+    DetourFirstStrategy,
     OursStrategy,
     RemovalStrategy,
     Strategy,
@@ -82,6 +83,8 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
         return BypassStrategy()
     if name == "removal":
         return RemovalStrategy()
+    if name == "detour_first":
+        return DetourFirstStrategy()
     if name == "oracle":
         return OracleStrategy()  # type: ignore[return-value]
     if name == "ours":

@@ -239,6 +239,7 @@ def save_episode_picture(path: Path, scene: Scene, grid: SceneGrid, record: dict
 STRATEGY_COLOURS = {
     "bypass": "tab:orange",
     "removal": "tab:green",
+    "detour_first": "tab:purple",
     "ours": "tab:blue",
     "oracle": "tab:gray",
 }

@@ -445,7 +445,8 @@ class BenchmarkParams:
     envs: tuple[str, ...] = _p(["a", "b", "c", "d", "e", "f"], "pybullet-tier environments")
     envs_realistic: tuple[str, ...] = _p(["A", "B", "C"], "realistic-tier environments")
     strategies: tuple[str, ...] = _p(
-        ["bypass", "removal", "ours", "oracle"], "strategies, in the tables' order"
+        ["bypass", "removal", "detour_first", "ours", "oracle"],
+        "strategies, in the tables' order (detour_first: namosim's agent, beyond the paper)",
     )
     workers: int = _p(0, "worker processes; 0 = the CPU count", ge=0)
 

@@ -9,6 +9,9 @@ At each detection of a movable box on its path the robot asks its strategy for a
   region is found.
 * ``ours``: the paper's method, the comparison of eq. (4)-(5) (:mod:`namo_cli.decision`).
 
+Beyond the paper, ``detour_first`` is namosim's agent: detour, and remove only when no
+detour exists.
+
 The ``oracle`` (:mod:`namo_cli.oracle`) drives the episode itself instead.
 
 Every estimate a strategy computes is planning code and is timed by the episode's
@@ -231,6 +234,29 @@ class RemovalStrategy:
 
 
 @dataclass(frozen=True)
+class DetourFirstStrategy:
+    """Detour first, remove only when no detour exists: namosim's agent (Stilman and
+    Kuffner 2005 as Renault et al. implement it: plan with the movables as obstacles,
+    move a box only when no path exists), a baseline beyond the paper's three."""
+
+    name: str = "detour_first"
+
+    def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
+        detour = plan_detour(detection, ctx)
+        if detour is not None:
+            return bypass_decision(detour, ctx.speed_mps, "a detour exists")
+        stock = propose_stock(detection, ctx)
+        if stock is not None:
+            return Decision("remove", "no detour: removal", stock=stock, parts=unseen_parts(stock))
+        return Decision(
+            "fail",
+            "neither a detour nor a stock region",
+            bypass_time_s=math.inf,
+            failure=Failure.NO_DETOUR_NO_STOCK,
+        )
+
+
+@dataclass(frozen=True)
 class OursStrategy:
     """The paper's method (III-C): compare predicted total times, take the smaller.
 
@@ -339,4 +365,4 @@ def turn_parts(parts: dict[str, float], speed_mps: float) -> None:
 
 def strategy_names() -> tuple[str, ...]:
     """Every strategy, by the name the CLI takes."""
-    return ("bypass", "removal", "ours", "oracle")
+    return ("bypass", "removal", "detour_first", "ours", "oracle")

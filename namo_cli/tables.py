@@ -21,6 +21,7 @@ import yaml
 STRATEGY_LABELS = {
     "bypass": "Priority bypass",
     "removal": "Priority removal",
+    "detour_first": "Detour first (namosim's agent, beyond the paper)",
     "ours": "Our method",
     "oracle": "Oracle (beyond the paper)",
 }

@@ -7,11 +7,13 @@ import math
 import numpy as np
 
 from namo_cli.belief import Belief, KnownBox, distance_to_box_m
+from namo_cli.failures import Failure
 from namo_cli.geometry.grid import GridSpec, rasterize_aabb
 from namo_cli.stock.proposers import SamplingProposer, SearchProposer
 from namo_cli.strategies import (
     BypassStrategy,
     Detection,
+    DetourFirstStrategy,
     RemovalStrategy,
     StrategyContext,
     stock_situation,
@@ -107,6 +109,19 @@ def test_removal_without_stock_region_detours() -> None:
     blind = Detection(det.box, det.robot_xy_m, det.goal_xy_m, det.path, belief.box_mask("box1"))
     decision = RemovalStrategy().decide(blind, context(belief))
     assert decision.action == "bypass" and decision.reason == "no stock region found"
+
+
+def test_detour_first_detours_when_it_can_and_removes_only_when_it_cannot() -> None:
+    loop = corridor(closed_loop=True)
+    decision = DetourFirstStrategy().decide(detection(loop, BOX), context(loop))
+    assert decision.action == "bypass" and decision.detour is not None
+    closed = corridor(closed_loop=False)
+    det = detection(closed, BOX)
+    decision = DetourFirstStrategy().decide(det, context(closed))
+    assert decision.action == "remove" and decision.stock is not None
+    blind = Detection(det.box, det.robot_xy_m, det.goal_xy_m, det.path, closed.box_mask("box1"))
+    decision = DetourFirstStrategy().decide(blind, context(closed))
+    assert decision.action == "fail" and decision.failure is Failure.NO_DETOUR_NO_STOCK
 
 
 def test_search_is_the_closest_valid_pose_and_sampling_no_closer() -> None:
