@@ -298,10 +298,16 @@ def write_set_outputs(
     summary = summarise(pooled)
     title = f"Benchmark set {name}: {len(codes)} scenes, {tier} tier"
     text = table_markdown(summary, tier, title, "none")
+    per_scene = summarise(frame)
+    if frame.groupby(["scene", "strategy"]).size().max() > 1:
+        # A set of a few scenes with many draws each (the buildings): per scene too.
+        rows = table_markdown(per_scene, tier, "Per scene", "none")
+        text += "\n## Per scene\n\n" + rows[rows.index("| env |") :]
     text += failure_counts(frame)
     table_path = out_dir / f"{name}.md"
     write_text(table_path, text)
     write_parquet(out_dir / "summary.parquet", summary)
+    write_parquet(out_dir / "summary_per_scene.parquet", per_scene)
     result = {
         "tier": tier,
         "set": name,

@@ -23,7 +23,13 @@ import pytest
 from namo_cli.geometry.inflate import inflate
 from namo_cli.scenes.properties import plan, region_cell, scene_properties, swept_mask
 from namo_cli.scenes.raster import rasterize_scene, validate_scene
-from namo_cli.scenes.registry import PAPER_SCENES, resolve_scene, scene_data_dir
+from namo_cli.scenes.registry import (
+    BUILDING_SCENES,
+    PAPER_SCENES,
+    expand_scene_sets,
+    resolve_scene,
+    scene_data_dir,
+)
 from namo_cli.scenes.scene import Scene, load_scene_file
 
 R, RES = 0.25, 0.025
@@ -189,3 +195,20 @@ def raster_digest(sc: Scene) -> str:
 @pytest.mark.parametrize("name", ALL)
 def test_shipped_scenes_rasterise_bit_identically(name: str) -> None:
     assert raster_digest(scene(name)) == RASTER_SHA256_16[name]
+
+
+@pytest.mark.parametrize("name", list(BUILDING_SCENES))
+def test_every_building_validates_and_has_a_way_for_our_robot(name: str) -> None:
+    sc = scene(name)
+    validate_scene(sc, R, RES)
+    assert sc.name == name and sc.properties["source"]["format"].startswith("namosim")
+    # The floor plans were drawn for namosim's smaller robot: with every movable moved
+    # away, ours (0.25 m) must still get from start to goal.
+    assert math.isfinite(props(name)["shortest_m"])
+
+
+def test_the_buildings_set_is_shipped_and_leaves_the_held_out_scenarios_out() -> None:
+    assert expand_scene_sets(["buildings"]) == list(BUILDING_SCENES)
+    shipped = {p.name for p in (scene_data_dir() / "buildings").iterdir()}
+    assert not any("center_small" in f or "intersections" in f for f in shipped)
+    assert "LICENSE" in shipped

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 
 import numpy as np
@@ -90,3 +91,12 @@ def test_the_writer_refuses_what_the_loader_would(tmp_path: Path) -> None:
     assert not (tmp_path / "bad.yaml").exists()
     with pytest.raises(SceneError, match="is a folder"):
         write_scene_file(resolve_scene("e"), tmp_path)
+
+
+def test_a_written_scene_file_has_the_usual_permissions(tmp_path: Path) -> None:
+    umask = os.umask(0o022)
+    try:
+        path = write_scene_file(resolve_scene("a"), tmp_path / "s.yaml")
+    finally:
+        os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o644  # not mkstemp's 0600
