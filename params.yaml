@@ -188,6 +188,7 @@ benchmark:                    # stage benchmark (Tables II and III)
   envs: [a, b, c, d, e, f]
   envs_realistic: [A, B, C]
   strategies: [bypass, removal, detour_first, ours, oracle]   # detour_first: namosim's agent
+  oracle_max_depth: 6         # decisions searched both ways; then removal / detour-first finish
   workers: 0                  # 0 = the CPU count
 
 realistic:                    # the realistic tier (IV-B: Gazebo + Jackal); each noise 0 = off

@@ -86,7 +86,7 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
     if name == "detour_first":
         return DetourFirstStrategy()
     if name == "oracle":
-        return OracleStrategy()  # type: ignore[return-value]
+        return OracleStrategy(max_depth=params.benchmark.oracle_max_depth)  # type: ignore[return-value]
     if name == "ours":
         suffix = tier_spec(tier).file_suffix
         paths = ArtifactPaths(root)

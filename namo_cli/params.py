@@ -448,6 +448,13 @@ class BenchmarkParams:
         ["bypass", "removal", "detour_first", "ours", "oracle"],
         "strategies, in the tables' order (detour_first: namosim's agent, beyond the paper)",
     )
+    oracle_max_depth: int = _p(
+        6,
+        "decisions the oracle searches both ways; later ones are finished by priority "
+        "removal and by detour-first, the faster kept (<= 2^(depth+1) runs; exhaustive "
+        "on Tables II-III)",
+        ge=0,
+    )
     workers: int = _p(0, "worker processes; 0 = the CPU count", ge=0)
 
 
