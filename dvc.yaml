@@ -39,7 +39,7 @@ stages:
   benchmark:
     cmd: namo benchmark && namo benchmark --tier realistic
     deps: [namo_cli, stages, artifacts/costs/cost_net.pt, artifacts/costs/cost_net_realistic.pt]
-    params: [grid, robot, sensing, social, sim, stock, cost, benchmark, realistic]
+    params: [grid, robot, sensing, social, sim, stock, cost, decision, benchmark, realistic]
     outs:
       - artifacts/benchmark/episodes.parquet:
           persist: true   # resumable: finished episodes are kept

@@ -129,6 +129,9 @@ cost:                         # removal-time estimator input (III-C, appendix C)
   mask_px: 40                 # three 40 x 40 masks centred on the robot
   mask_resolution_m: 0.225    # 9 x grid.resolution_m: the window is 9 m, robot, box, stock fit
 
+decision:                     # the decision of `ours`, beyond the paper
+  boxes_in_view: true         # cost both options' paths with the seen boxes they touch (around them, or one removal each)
+
 collect_costs:                # stage collect-costs: real removals in pybullet
   n: 1000                     # the paper: 100; more here (removals are cheap); the 100-sample row is on the learning curve
   workers: 2

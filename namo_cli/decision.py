@@ -95,6 +95,7 @@ def removal_time_s(
     speed_mps: float,
     parts: dict[str, float] | None = None,
     traverse_s: Any = None,
+    rest_cost_s: Any = None,
 ) -> float:
     """Eq. (5): predicted removal time + the rest of the way from the drop-off [s].
 
@@ -108,15 +109,22 @@ def removal_time_s(
     squeezes past the stored box (the translated drop-off can land beyond a wall when the
     pull turns, and the proposer's test may say it fits where the grid does not), the rest
     of the current path from the box on.
+
+    ``rest_cost_s``, when given, times the planned rest instead, as
+    ``rest_cost_s(belief_with_the_box_placed, path, drop_off_xy)`` [s] (the boxes in view
+    on it counted: :mod:`namo_cli.boxes_in_view`).
     """
     box = detection.box
     drop = drop_off_xy(detection, stock, robot_radius_m)
     # A turned stock pose (stock.turned) puts the box down turned.
     yaw = box.pose[2] if stock.yaw_rad is None else stock.yaw_rad
     placed = KnownBox(box.name, (stock.x_m, stock.y_m, yaw), box.size_m)
-    path = belief.with_box(placed).plan(drop, detection.goal_xy_m)
+    trial = belief.with_box(placed)
+    path = trial.plan(drop, detection.goal_xy_m)
     rest = math.inf if path is None else path.length_m
     rest_time = math.inf if path is None or traverse_s is None else traverse_s(path)
+    if path is not None and rest_cost_s is not None:
+        rest_time = rest_cost_s(trial, path, drop)
     if math.isinf(rest):
         rest = path_after_m(detection.path, box, belief.spec)
     if math.isinf(rest_time):

@@ -90,10 +90,11 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
     if name == "ours":
         suffix = tier_spec(tier).file_suffix
         paths = ArtifactPaths(root)
+        in_view = params.decision.boxes_in_view
         if params.cost.model == "cnn":
             from namo_cli.cost.estimator import load_cost_estimator
 
-            return OursStrategy(load_cost_estimator(paths.cost_net(suffix)))
+            return OursStrategy(load_cost_estimator(paths.cost_net(suffix)), boxes_in_view=in_view)
         from namo_cli.cost.feature_estimator import load_feature_estimator
 
         model = params.cost.model
@@ -102,7 +103,7 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
             raise NamoInputError(
                 f"{paths.cost_model(model, suffix)} holds a {estimator.name} model, not {model}"
             )
-        return OursStrategy(estimator)
+        return OursStrategy(estimator, boxes_in_view=in_view)
     if name in (plugins := plugin_strategies()):
         return _plugin(plugins[name].load(), name, params, root, tier)
     if is_strategy_reference(name):

@@ -351,6 +351,18 @@ class CostParams:
 
 
 @dataclass(frozen=True)
+class DecisionParams:
+    """The decision of `ours` (eq. (4)-(5)), beyond the paper."""
+
+    boxes_in_view: bool = _p(
+        True,
+        "cost each option's path to the goal with the boxes in view it would touch: the "
+        "better of re-planning around them and one more removal each "
+        "(namo_cli/boxes_in_view.py); false: the paper's one-step estimates",
+    )
+
+
+@dataclass(frozen=True)
 class CollectCostsParams:
     """Stage ``collect-costs``: real removals in pybullet -> the removal-time dataset."""
 
@@ -623,6 +635,7 @@ class Params:
     train_stock: TrainStockParams = field(default_factory=TrainStockParams)
     eval_stock: EvalStockParams = field(default_factory=EvalStockParams)
     cost: CostParams = field(default_factory=CostParams)
+    decision: DecisionParams = field(default_factory=DecisionParams)
     collect_costs: CollectCostsParams = field(default_factory=CollectCostsParams)
     train_cost: TrainCostParams = field(default_factory=TrainCostParams)
     benchmark: BenchmarkParams = field(default_factory=BenchmarkParams)

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import numpy as np
 
 from namo_cli.belief import Belief, KnownBox, Scan
+from namo_cli.boxes_in_view import PathCost, path_with_boxes_s
 from namo_cli.decision import (
     Decision,
     Detection,
@@ -270,6 +271,7 @@ class OursStrategy:
 
     estimator: CostEstimator
     name: str = "ours"
+    boxes_in_view: bool = True
 
     def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
         detour = plan_detour(detection, ctx)
@@ -280,6 +282,7 @@ class OursStrategy:
         }
         stock = propose_stock(detection, ctx)
         removal_s = math.inf
+        each_s = math.inf  # one more removal's predicted time (boxes in view)
         plan = None
         if stock is not None:
             stock_xy = (stock.x_m, stock.y_m)
@@ -302,6 +305,7 @@ class OursStrategy:
                         plan=plan,
                         robot_yaw_rad=detection.robot_yaw_rad,
                     )
+                    each_s = predicted
                     removal_s = removal_time_s(
                         predicted,
                         ctx.planning_belief or ctx.belief,
@@ -311,17 +315,51 @@ class OursStrategy:
                         ctx.speed_mps,
                         parts,
                         ctx.traverse_s,
+                        self._rest_cost(detection, ctx, predicted, parts),
                     )
             if stock.unseen is not None:
                 # The stated risk of an unseen movable on the pose (stock.known_space).
                 parts.update(unseen_parts(stock))
                 removal_s += stock.unseen.penalty_s
+        if self.boxes_in_view and detour is not None:
+            with ctx.clock.measure("detour"):
+                cost = path_with_boxes_s(
+                    ctx.belief, detour, detection.robot_xy_m, detection.goal_xy_m,
+                    ctx.time_along_s, each_s, ctx.belief.avoid | {detection.box.name},
+                )  # fmt: skip
+            bypass_s = cost.time_s
+            _in_view_parts(parts, "detour", cost)
         turn_parts(parts, ctx.speed_mps)
         if ctx.people_delay_s is not None:
             bypass_s, removal_s = people_parts(
                 parts, ctx.people_delay_s, bypass_s, removal_s, detection, stock, plan
             )
         return choose(bypass_s, removal_s, detour, stock, parts, plan)
+
+    def _rest_cost(
+        self, detection: Detection, ctx: StrategyContext, each_s: float, parts: dict[str, float]
+    ) -> Callable[[Belief, GridPath, tuple[float, float]], float] | None:
+        """The rest after the removal, timed with the boxes in view on it counted."""
+        if not self.boxes_in_view:
+            return None
+
+        def rest_s(trial: Belief, path: GridPath, drop: tuple[float, float]) -> float:
+            cost = path_with_boxes_s(
+                trial, path, drop, detection.goal_xy_m, ctx.time_along_s, each_s,
+                trial.avoid | {detection.box.name},
+            )  # fmt: skip
+            _in_view_parts(parts, "rest", cost)
+            return cost.time_s
+
+        return rest_s
+
+
+def _in_view_parts(parts: dict[str, float], option: str, cost: PathCost) -> None:
+    """Record what the boxes in view added to an option's path (decision records)."""
+    if cost.boxes:
+        parts[f"{option}_boxes_in_view"] = float(len(cost.boxes))
+        parts[f"{option}_in_view_s"] = cost.time_s - cost.plain_s
+        parts[f"{option}_in_view_around"] = float(cost.plan == "around")
 
 
 def people_parts(

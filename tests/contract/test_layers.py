@@ -32,7 +32,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("namo_cli.stock", "namo_cli.cost"),
     ("namo_cli.removal",),
     ("namo_cli.platforms",),
-    ("namo_cli.decision",),
+    ("namo_cli.decision", "namo_cli.boxes_in_view"),
     ("namo_cli.strategies",),
     ("namo_cli.episode",),
     ("namo_cli.oracle",),
