@@ -121,6 +121,7 @@ class _State:
     density: DensityEstimate | None = None  # people seen so far (only when people walk)
     people_t: list[float] = field(default_factory=list)
     people_xy: list[list[list[float]]] = field(default_factory=list)
+    bypassed: set[str] = field(default_factory=set)  # boxes avoided by a detour decision
 
 
 class EpisodeRunner:
@@ -386,11 +387,16 @@ class EpisodeRunner:
             entry["stock_unseen"] = asdict(decision.stock.unseen)
         s.record.decisions.append(entry)
         if decision.action == "fail":
+            if decision.failure is Failure.NO_DETOUR_NO_STOCK and self._reconsider_bypassed(
+                name, detection.robot_xy_m, entry
+            ):
+                return
             self._finish(False, decision.failure or Failure.NO_DETOUR_NO_STOCK, decision.reason)
             return
         if decision.action == "bypass":
             assert decision.detour is not None
             s.belief.avoid.add(name)
+            s.bypassed.add(name)
             s.path = decision.detour
             return
         assert decision.stock is not None
@@ -585,10 +591,40 @@ class EpisodeRunner:
         s.belief.avoid.add(name)
         with s.clock.measure("detour"):
             s.path = s.belief.plan(xy, self.goal)
-        if s.path is None:
-            self._finish(False, Failure.REMOVAL_UNPLANNED_NO_DETOUR, reason)
-        else:
+        if s.path is not None:
+            s.bypassed.add(name)
             entry["fallback"] = "bypass"
+        elif not self._reconsider_bypassed(name, xy, entry):
+            self._finish(False, Failure.REMOVAL_UNPLANNED_NO_DETOUR, reason)
+
+    def _reconsider_bypassed(
+        self, name: str, xy: tuple[float, float], entry: dict[str, Any]
+    ) -> bool:
+        """A dead end at box ``name`` (no detour, and it cannot be moved): take back the
+        earlier bypass decisions and re-plan with ``name`` an obstacle. The boxes taken
+        back are undecided again, so the robot meets them on the new path and decides
+        anew, knowing the dead end (a detour into it no longer exists).
+
+        Returns:
+            Whether a path to the goal exists that way (else nothing changes).
+        """
+        s = self.s
+        released = s.bypassed - {name}
+        if not released:
+            return False
+        s.belief.avoid -= released
+        s.belief.avoid.add(name)
+        with s.clock.measure("detour"):
+            path = s.belief.plan(xy, self.goal)
+        if path is None:
+            s.belief.avoid |= released
+            return False
+        s.bypassed -= released
+        s.path = path
+        entry["fallback"] = (
+            "dead end: bypass decisions taken back (" + ", ".join(sorted(released)) + ")"
+        )
+        return True
 
     def _finish(self, success: bool, failure: Failure | None, detail: str = "") -> None:
         s, world = self.s, self.world

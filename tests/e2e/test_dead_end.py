@@ -1,0 +1,53 @@
+"""A dead end takes back the bypass decisions that led into it.
+
+A corridor with box 1 in it (an alcove beside it) and a loop over the top, closed by box 2
+with no room to put it: detour-first goes round box 1 by the loop, meets box 2 with
+neither a detour nor a stock pose, and used to fail there. It now takes back the bypass
+of box 1, returns, and removes box 1 into the alcove.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from namo_cli.episode import run_episode
+from namo_cli.params import Params
+from namo_cli.scenes.raster import validate_scene
+from namo_cli.scenes.scene import MovableBox, Rect, Scene
+from namo_cli.stock import make_proposer
+from namo_cli.strategies import DetourFirstStrategy, RemovalStrategy
+
+PARAMS = Params()
+DEAD_END = Scene(
+    "dead_end",
+    "custom",
+    8.0,
+    5.6,
+    Rect(0.25, 1.5, 0.65, 1.9),
+    Rect(7.35, 1.5, 7.75, 1.9),
+    (
+        Rect(0, 0, 3.4, 1.0),  # below the 1.4 m corridor, with an alcove x 3.4-4.4
+        Rect(4.4, 0, 8, 1.0),
+        Rect(3.4, 0, 4.4, 0.3),
+        Rect(0.9, 2.4, 7.1, 3.5),  # between the corridor and the 0.9 m loop
+        Rect(0, 4.4, 8, 5.6),
+    ),
+    (MovableBox("box1", 3.9, 1.7, 0.5, 0.5), MovableBox("box2", 4.0, 3.95, 0.6, 0.6)),
+    "a loop round box 1, closed by box 2",
+)
+
+
+def test_the_layout_is_what_the_test_needs() -> None:
+    validate_scene(DEAD_END, PARAMS.robot.radius_m, PARAMS.grid.resolution_m)
+
+
+def test_a_dead_end_takes_back_the_bypass_and_the_robot_removes_the_first_box() -> None:
+    proposer = make_proposer(PARAMS, Path("unused"))
+    rec = run_episode(DEAD_END, DetourFirstStrategy(), 0, PARAMS, proposer)
+    assert rec.success, (rec.failure_reason, rec.failure_detail)
+    steps = [(d["box"], d["action"]) for d in rec.decisions]
+    assert steps == [("box1", "bypass"), ("box2", "fail"), ("box1", "remove")]
+    assert rec.decisions[1]["fallback"] == "dead end: bypass decisions taken back (box1)"
+    # Removal would have gone straight for box 1: the detour into the dead end costs time.
+    direct = run_episode(DEAD_END, RemovalStrategy(), 0, PARAMS, proposer)
+    assert direct.success and direct.execution_s < rec.execution_s
