@@ -205,6 +205,16 @@ def run(params: Params, root: Path) -> dict[str, Any]:
             f"![strategies on environment f, seed {seed}]({panels.name})",
             "",
         ]
+    table4 = paths.stage_dir("benchmark") / "buildings" / "buildings.md"
+    lines += ["## Table IV: buildings (beyond the paper)", ""]
+    if table4.exists():
+        body = table4.read_text(encoding="utf-8").split("\n", 1)[-1]
+        lines += [body.replace("\n## ", "\n### ").strip(), ""]
+    else:
+        lines += [
+            "Not run yet: `namo benchmark --envs buildings --name buildings --n 3` makes it.",
+            "",
+        ]
     table5 = paths.stage_dir("people") / "table5.md"
     lines += ["## Table V: among pedestrians (beyond the paper)", ""]
     if table5.exists():
@@ -227,6 +237,7 @@ def run(params: Params, root: Path) -> dict[str, Any]:
             p
             for p in (
                 table1,
+                table4,
                 table5,
                 *sorted(paths.stage_dir("train-cost").glob("metrics*.json")),
             )

@@ -27,3 +27,15 @@ def test_report_after_a_tiny_benchmark(tmp_path: Path) -> None:
     for name in summary["figures"]:
         assert (tmp_path / "report" / name).stat().st_size > 5_000
         assert f"]({name})" in text
+    assert "Not run yet: `namo benchmark --envs buildings" in text
+
+
+def test_report_carries_table_4_when_the_buildings_ran(tmp_path: Path) -> None:
+    benchmark.run(Params(), tmp_path, strategies="bypass", envs="e", n=1, workers=1)
+    benchmark.run(
+        Params(), tmp_path, strategies="bypass", envs="citi_ing", n=1, workers=1, name="buildings"
+    )
+    text = Path(report.run(Params(), tmp_path)["report"]).read_text()
+    table4 = text.split("## Table IV", 1)[1].split("\n## ", 1)[0]
+    assert "| buildings | Priority bypass | 1 |" in table4
+    assert "### Failures by reason" in table4 and "no_detour" in table4
