@@ -235,7 +235,9 @@ people:                       # pedestrians, both tiers (issue 15); level none =
   radius_m: 0.25
   spawn_clearance_m: 1.0      # from the robot's start
   safety_margin_m: 0.15       # the robot (and a carried box) stops short of a person by this gap
-  realistic_follower: guard   # guard | dwa (experimental: steps aside, but more wall contacts)
+  realistic_follower: creep   # creep (the guard, creeping when held) | guard | dwa (steps aside, more wall contacts)
+  creep_speed_mps: 0.1        # creep: closing in on a person nearer than the margin, this slowly,
+  creep_margin_m: 0.05        #   down to this gap
   yield_after_s: 5.0          # a wait this long turns into backing away from the nearest person
   yield_speed_mps: 0.2
   delay_k_s_m: 6.5            # decision: expected delay = k x density seen x distance [s]; calibrated on borderline

@@ -553,11 +553,22 @@ class PeopleParams:
         "[m]; it brakes at its acceleration limit to stop short of it",
         ge=0,
     )
-    realistic_follower: Literal["guard", "dwa"] = _p(
-        "guard",
-        "realistic tier among people: guard (drive_path under the motion guard: waits, "
-        "backs away) or dwa (namo_cli/people/dwa_drive.py: also steps aside; in busy B/C "
-        "it held the robot back 2-15x less but won no success and touched walls more)",
+    realistic_follower: Literal["creep", "guard", "dwa"] = _p(
+        "creep",
+        "realistic tier among people: creep (the default: drive_path under the motion "
+        "guard, which waits, backs away, and creeps at creep_speed_mps up to "
+        "creep_margin_m from a person rather than stand), guard (the same, never creeping) "
+        "or dwa (namo_cli/people/dwa_drive.py: also steps aside; in busy B/C it held the "
+        "robot back 2-15x less but won no success and touched walls more)",
+    )
+    creep_speed_mps: float = _p(
+        0.1,
+        "realistic_follower creep: the speed [m/s] at which the robot may still close in on "
+        "a person nearer than safety_margin_m, down to creep_margin_m",
+        ge=0,
+    )
+    creep_margin_m: float = _p(
+        0.05, "realistic_follower creep: the gap [m] creeping stops at", ge=0
     )
     yield_after_s: float = _p(
         5.0,

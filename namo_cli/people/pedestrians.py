@@ -31,6 +31,12 @@ docking, pulling, turning):
   someone, and goes on once they have passed. A person beside or behind the box, whom
   it moves away from, does not stop it (a stricter rule, pausing whenever anyone was
   within 0.3 m, held a pull in scene A for 250 s while people queued past it).
+* **Creep** (the differential drive, ``people.realistic_follower: creep``, the default
+  there). Where the margin would stop it, the robot may still close in at
+  ``people.creep_speed_mps`` (0.1 m/s) until the gap is ``people.creep_margin_m``
+  (0.05 m), braking in time as before: a robot that stands in a narrow corridor or a
+  junction holds the people who wait for it to move, and they it. The holonomic tier's
+  dynamic-window follower steps aside instead and does not creep.
 * **Yield.** A wait of the robot alone that lasts ``people.yield_after_s`` turns into
   backing away from the nearest person at ``people.yield_speed_mps`` for as long as the
   wait goes on: a person caught between the robot and a box in a corridor (who can
@@ -123,12 +129,15 @@ class Pedestrians:
         #: The base moves only along its heading (a differential drive): backing away is
         #: then along it too.
         self.along_heading = False
+        self.creep_mps = 0.0  # the differential drive's creep (install)
         self._next_map_check_s = 0.0
 
     def install(self, world: World) -> Pedestrians:
         """Make these people ``world``'s companion and guard its robot; returns self."""
         assert world.robot is not None
         self.along_heading = isinstance(world.robot, DiffDriveRobot)
+        creeps = self.along_heading and self.params.realistic_follower == "creep"
+        self.creep_mps = self.params.creep_speed_mps if creeps else 0.0
         world.companion = self
         world.robot.motion_guard = self.guard
         return self
@@ -250,19 +259,26 @@ class Pedestrians:
         people, radii = crowd.positions, crowd.radii
         margin, accel = self.params.safety_margin_m, self.accel_mps2
         scale = 1.0
+
+        def cap_along(discs: np.ndarray, ux: float, uy: float) -> float:
+            cap = _stopping_speed(discs, people, radii, ux, uy, margin, accel)
+            if cap < self.creep_mps:
+                # Creeping: close in slowly rather than stand; people make room.
+                near = _stopping_speed(
+                    discs, people, radii, ux, uy, self.params.creep_margin_m, accel
+                )
+                cap = max(cap, min(self.creep_mps, near))
+            return cap
+
         for k in np.flatnonzero(speed > 1e-9):
-            cap = _stopping_speed(
-                moving[k : k + 1], people, radii, dvx[k] / speed[k], dvy[k] / speed[k],
-                margin, accel,
-            )  # fmt: skip
+            cap = cap_along(moving[k : k + 1], dvx[k] / speed[k], dvy[k] / speed[k])
             scale = min(scale, cap / float(speed[k]))
         # The base may not go where it is sent (sliding along a wall drops the blocked
         # component): what it does now is checked too, and cut in the same proportion.
         ax, ay = self._actual
         actual = math.hypot(ax, ay)
         if actual > 1e-3:
-            cap = _stopping_speed(moving, people, radii, ax / actual, ay / actual, margin, accel)
-            scale = min(scale, cap / actual)
+            scale = min(scale, cap_along(moving, ax / actual, ay / actual) / actual)
         if scale >= 1.0:
             self.s.held_since_s = math.nan
             return vx, vy, wz

@@ -172,6 +172,26 @@ def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
     assert people.guard(-0.5, 0.0, 0.0) == (-0.5, 0.0, 0.0)  # moving away is never cut
 
 
+@pytest.mark.parametrize("gap_m", [0.12, 0.04])
+def test_the_differential_drive_creeps_up_to_the_creep_margin_and_no_closer(gap_m) -> None:
+    scene = _room(4.0)
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    crowd = Crowd.spawn(
+        grid.static, grid.spec, np.array([[3.0, 2.0], [3.0, 3.5]]), CrowdConfig(count=1),
+        np.random.default_rng(0), starts=np.array([[2.0, 2.0]]), first_goals=np.array([1]),
+    )  # fmt: skip
+    people = Pedestrians(crowd, P.people, 0.25, 1.0, {})
+    people._moving = np.array([[2.0 - 0.5 - gap_m, 2.0, 0.25]])  # ``gap_m`` short of them
+    assert people.guard(0.5, 0.0, 0.0) == (0.0, 0.0, 0.0)  # holonomic: it stops
+    people.creep_mps = P.people.creep_speed_mps  # what install() sets on a differential drive
+    vx, vy, _ = people.guard(0.5, 0.0, 0.0)
+    if gap_m > P.people.creep_margin_m:  # inside the margin, outside the creep margin: creeps
+        assert 0.0 < vx <= P.people.creep_speed_mps + 1e-12 and vy == 0.0
+    else:
+        assert (vx, vy) == (0.0, 0.0)
+    assert people.guard(0.0, 0.5, 0.0) == (0.0, 0.5, 0.0)  # sideways: never cut
+
+
 def test_people_re_route_when_a_box_closes_their_way() -> None:
     scene = _room(4.0)
     grid = rasterize_scene(scene, P.grid.resolution_m)
@@ -188,3 +208,26 @@ def test_people_re_route_when_a_box_closes_their_way() -> None:
     closed = wall | rasterize_rectangle(grid.spec, (5.0, 3.5), (0.4, 1.0))
     crowd.set_map(closed)  # no way through: the old map stays
     assert crowd.route(0)[:, 1].max() > 3.0
+
+
+@pytest.mark.parametrize(
+    ("tier", "follower", "creeps"),
+    [("realistic", "creep", True), ("realistic", "guard", False), ("simple", "creep", False)],
+)
+def test_only_the_differential_drive_creeps_and_only_when_asked(tier, follower, creeps) -> None:
+    from namo_cli.platforms.tiers import tier_spec
+    from namo_cli.scenes.registry import resolve_scene
+
+    params = with_overrides(P, ["people.level=busy", f"people.realistic_follower={follower}"])
+    spec = tier_spec(tier)
+    params = spec.effective_params(params)
+    scene = resolve_scene("b")
+    grid = rasterize_scene(scene, params.grid.resolution_m)
+    start = scene.start_region.center
+    with spec.build(scene, params, start, 0, False) as platform:
+        people = attach_pedestrians(
+            platform.world, scene, grid, params.people, params.robot.radius_m,
+            params.robot.accel_mps2, start, np.random.default_rng(0),
+        )  # fmt: skip
+        assert people is not None
+        assert people.creep_mps == (params.people.creep_speed_mps if creeps else 0.0)
