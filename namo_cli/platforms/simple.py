@@ -2,8 +2,10 @@
 
 The robot knows its pose and the boxes' poses exactly, sees one lidar scan at a time,
 follows paths with the PID follower and removes boxes with the holonomic executor
-(:mod:`namo_cli.removal.holonomic`). Nothing here goes wrong in a way that needs
-recovery, so :class:`~namo_cli.platforms.base.Recovery` is all off.
+(:mod:`namo_cli.removal.holonomic`). One recovery is on
+(:class:`~namo_cli.platforms.base.Recovery`): a box that physics leaves where it still
+blocks the way (pulled out of a doorway, it can catch on the jamb and stay in it) is
+decided about again. Re-plans when stuck and failed removals do not happen here.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ class SimplePlatform:
     world: World
     planning_margin_m: float = Belief.margin_m
     decision_margin_m: float = 0.0
-    recovery: Recovery = field(default_factory=Recovery)
+    recovery: Recovery = field(default_factory=lambda: Recovery(redecide_misplaced=True))
 
     @classmethod
     def build(
