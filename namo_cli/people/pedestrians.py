@@ -39,8 +39,9 @@ docking, pulling, turning):
   dynamic-window follower steps aside instead and does not creep.
 * **Yield.** A wait of the robot alone that lasts ``people.yield_after_s`` turns into
   backing away from the nearest person at ``people.yield_speed_mps`` for as long as the
-  wait goes on: a person caught between the robot and a box in a corridor (who can
-  neither pass nor turn round) then has a way out. A pull is never backed out of.
+  wait goes on, under the same stopping rule (never into someone behind): a person
+  caught between the robot and a box in a corridor (who can neither pass nor turn round)
+  then has a way out. A pull is never backed out of.
 
 Time held back is execution time (the paper's total time counts waiting); the world
 counts it apart (:attr:`World.held_s`) so that a follower that waits is not "stuck".
@@ -297,7 +298,9 @@ class Pedestrians:
                 away = h * (1.0 if float(away @ h) >= 0.0 else -1.0)
             if self._now_s - self.s.held_since_s < patience + 1e-9:
                 self.s.yields += 1
-            v = self.params.yield_speed_mps
+            # Backing away is itself a motion: never into someone behind (in a crowded
+            # junction there is; then the robot stands).
+            v = min(self.params.yield_speed_mps, cap_along(moving, float(away[0]), float(away[1])))
             return float(away[0] * v), float(away[1] * v), 0.0
         return vx * scale, vy * scale, wz * scale
 

@@ -172,6 +172,23 @@ def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
     assert people.guard(-0.5, 0.0, 0.0) == (-0.5, 0.0, 0.0)  # moving away is never cut
 
 
+def test_backing_away_never_backs_into_someone_behind() -> None:
+    scene = _room(4.0)
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    crowd = Crowd.spawn(
+        grid.static, grid.spec, np.array([[3.0, 2.0], [0.5, 2.0], [3.0, 3.5]]),
+        CrowdConfig(count=2), np.random.default_rng(0),
+        starts=np.array([[2.0, 2.0], [0.85, 2.0]]), first_goals=np.array([2, 2]),
+    )  # fmt: skip
+    people = Pedestrians(crowd, P.people, 0.25, 1.0, {})
+    # The robot between them: 0.1 m short of the one ahead, 0.1 m from the one behind.
+    people._moving = np.array([[1.4, 2.0, 0.25]])
+    for t in np.arange(0.0, P.people.yield_after_s + 1.0, 0.5):
+        people._now_s = float(t)
+        out = people.guard(0.5, 0.0, 0.0)
+    assert out == (0.0, 0.0, 0.0)  # it would back away, but someone is behind: it stands
+
+
 @pytest.mark.parametrize("gap_m", [0.12, 0.04])
 def test_the_differential_drive_creeps_up_to_the_creep_margin_and_no_closer(gap_m) -> None:
     scene = _room(4.0)
