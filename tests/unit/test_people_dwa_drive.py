@@ -7,6 +7,7 @@ an open room; and no one at all, where the time must stay close to ``drive_path`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -28,8 +29,9 @@ R = P.realistic
 LENGTH_M = 10.0
 
 
-def _setup(width_m: float, path, starts, waypoints, seed: int = 0):
-    """The realistic world of a ``LENGTH_M`` x ``width_m`` room with scripted people."""
+def _setup(width_m: float, path, starts, waypoints, seed: int = 0, follower: str = "creep"):
+    """The realistic world of a ``LENGTH_M`` x ``width_m`` room with scripted people;
+    ``follower`` is ``people.realistic_follower`` (creep: the guard creeps)."""
     scene = Scene(
         name="t",
         kind="test",
@@ -48,12 +50,16 @@ def _setup(width_m: float, path, starts, waypoints, seed: int = 0):
         np.random.default_rng(0), starts=np.array(starts) if starts else None,
         first_goals=np.ones(len(starts), dtype=int) if starts else None,
     )  # fmt: skip
-    people = Pedestrians(crowd, P.people, R.radius_m, R.accel_mps2, {}).install(world)
+    params = dataclasses.replace(P.people, realistic_follower=follower)
+    people = Pedestrians(crowd, params, R.radius_m, R.accel_mps2, {}).install(world)
     return world, Perception(R, gens), people, grid
 
 
-def _drive(width_m, path, starts, waypoints, *, dwa: bool = True, budget_s: float = 60.0, **kwargs):
-    world, perception, people, grid = _setup(width_m, path, starts, waypoints)
+def _drive(
+    width_m, path, starts, waypoints, *, dwa: bool = True, budget_s: float = 60.0,
+    follower: str = "creep", **kwargs,
+):  # fmt: skip
+    world, perception, people, grid = _setup(width_m, path, starts, waypoints, follower=follower)
     xy = np.array(path, dtype=float)
     if dwa:
         result = drive_path_among_people(
@@ -88,14 +94,20 @@ def test_head_on_in_a_corridor_both_get_through(width_m: float) -> None:
         assert first.arrived  # the person did not give up: the robot made way
 
 
-def test_head_on_with_drive_path_alone_deadlocks() -> None:
-    # Control for the test above: the guard stops the base mid-corridor, the person
-    # gives up on the trip and the robot does not arrive within the same 60 s.
-    result, people, world = _head_on(1.4, dwa=False)
+def test_head_on_with_drive_path_alone_deadlocks_unless_it_creeps() -> None:
+    # Control for the test above: the guard that never creeps stops the base
+    # mid-corridor, the person gives up on the trip and the robot does not arrive within
+    # the same 60 s.
+    result, people, world = _head_on(1.4, dwa=False, follower="guard")
     with world:
         assert not result.reached
         assert not people.crowd.trips[0].arrived
         assert world.held_s > 30.0
+    # The default creeps: it closes in slowly, the person makes room, both get through.
+    result, people, world = _head_on(1.4, dwa=False)
+    with world:
+        assert result.reached and result.time_s < 60.0
+        assert people.metrics()["people_contacts"] == 0
 
 
 def test_monitor_stops_the_robot() -> None:
