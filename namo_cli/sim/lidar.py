@@ -52,6 +52,11 @@ class LidarScan:
         """``(n,) bool``: the ray hit a pybullet body within range (a person is none)."""
         return self.hit_body >= 0
 
+    @property
+    def person(self) -> np.ndarray:
+        """``(n,) bool``: the ray hit a person (what the robot's people tracker reports)."""
+        return self.hit_body == PERSON_HIT
+
     def endpoints(self) -> np.ndarray:
         """``(n, 2)`` world points where each ray ends (hit point or maximum range) [m]."""
         x, y = self.origin_xy

@@ -327,8 +327,13 @@ def unexplained(belief: Belief) -> np.ndarray:
 
 def return_cells(scan: Scan, spec: GridSpec) -> tuple[np.ndarray, np.ndarray]:
     """``(rows, cols)`` of the cells where the scan's rays stopped short of their range
-    (a real lidar's evidence of an obstacle), on the grid."""
+    (a real lidar's evidence of an obstacle), on the grid. Returns from people (the scan's
+    ``person`` rays, :class:`~namo_cli.sim.lidar.LidarScan`: they move, the robot's tracker
+    tells them from boxes) are not obstacles a stock pose must avoid: they walk on."""
     ended = scan.ranges_m < scan.max_range_m - 1e-6
+    person = getattr(scan, "person", None)  # LidarScan's; a plain Scan has no people
+    if person is not None:
+        ended &= ~np.asarray(person, dtype=bool)
     x, y = scan.origin_xy
     r, a = scan.ranges_m[ended], scan.angles_rad[ended]
     cols = np.floor((x + r * np.cos(a) - spec.origin_x_m) / spec.resolution_m).astype(int)

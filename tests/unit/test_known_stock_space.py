@@ -164,6 +164,20 @@ def test_known_boxes_and_unmapped_returns_are_not_stock_space() -> None:
     assert not unmapped_space(ray_to((2.0, 1.6), (2.0, 1.9)), belief).any()
 
 
+def test_a_person_is_not_an_unmapped_return() -> None:
+    from namo_cli.sim.lidar import PERSON_HIT, LidarScan
+
+    belief = corridor_alcove()
+    det = detection(belief)
+    first = propose_stock(det, context(belief, known_space=known()))
+    assert first is not None
+    ray = ray_to((2.0, 1.6), (first.x_m, first.y_m))
+    as_box = LidarScan(ray.origin_xy, ray.angles_rad, ray.ranges_m, np.array([7]), 5.0)
+    as_person = replace(as_box, hit_body=np.array([PERSON_HIT]))
+    assert unmapped_space(as_box, belief).any()
+    assert not unmapped_space(as_person, belief).any()  # people walk on: not stock-blocking
+
+
 def test_a_revisited_pose_is_not_proposed_again() -> None:
     belief = corridor_alcove()
     det = detection(belief)
