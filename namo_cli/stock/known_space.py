@@ -318,11 +318,22 @@ EXPLAINED_M = 0.05
 UNMAPPED_REACH_M = 0.3
 
 
+#: A return this close to a known box is that box [m]: its pose is an estimate (the
+#: realistic tier's box-pose noise, 0.02 m and 0.03 rad std, puts a face 4-5 cm off at
+#: 2 sigma), and the box being moved must never count as something on its own way.
+EXPLAINED_BY_BOX_M = 0.1
+
+
 def unexplained(belief: Belief) -> np.ndarray:
-    """``(H, W) bool`` farther than :data:`EXPLAINED_M` from the static map and every known
-    box: a lidar return there is something the map does not hold."""
-    known = belief.obstacles(set(belief.boxes))
-    return distance_transform_edt(~known) * belief.spec.resolution_m > EXPLAINED_M
+    """``(H, W) bool`` farther than :data:`EXPLAINED_M` from the static map and
+    :data:`EXPLAINED_BY_BOX_M` from every known box: a lidar return there is something the
+    map does not hold."""
+    res = belief.spec.resolution_m
+    far_from_walls = distance_transform_edt(~belief.static) * res > EXPLAINED_M
+    if not belief.boxes:
+        return far_from_walls
+    boxes = belief.obstacles(set(belief.boxes)) & ~belief.static
+    return far_from_walls & (distance_transform_edt(~boxes) * res > EXPLAINED_BY_BOX_M)
 
 
 def return_cells(scan: Scan, spec: GridSpec) -> tuple[np.ndarray, np.ndarray]:

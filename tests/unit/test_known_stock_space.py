@@ -20,6 +20,7 @@ from namo_cli.stock.known_space import (
     StockWatch,
     clear_space,
     exclusion_radius_m,
+    unexplained,
     unmapped_space,
 )
 from namo_cli.stock.proposers import SearchProposer
@@ -176,6 +177,18 @@ def test_a_person_is_not_an_unmapped_return() -> None:
     as_person = replace(as_box, hit_body=np.array([PERSON_HIT]))
     assert unmapped_space(as_box, belief).any()
     assert not unmapped_space(as_person, belief).any()  # people walk on: not stock-blocking
+
+
+def test_a_return_off_a_known_box_by_its_pose_noise_is_that_box() -> None:
+    belief = corridor_alcove()
+    belief.boxes[BOX.name] = BOX
+    x, y, _ = BOX.pose
+    east_face = x + BOX.size_m[0] / 2
+    free = unexplained(belief)
+    # The estimate 7 cm off the real face (2-3 sigma of the realistic box-pose noise):
+    # explained by the box; 20 cm off, with nothing mapped there: something else.
+    assert not free[belief.spec.world_to_cell(east_face + 0.07, y)]
+    assert free[belief.spec.world_to_cell(east_face + 0.2, y)]
 
 
 def test_a_revisited_pose_is_not_proposed_again() -> None:
