@@ -22,6 +22,7 @@ With ``k <= max_depth`` (every scene of Tables II and III) the search is exhaust
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -101,20 +102,17 @@ class OracleStrategy:
             )
             return runner.record
         index = len(runner.record.decisions)
-        snap = runner.snapshot()
-        best: EpisodeRecord | None = None
-        totals: dict[str, float] = {}
-        executions: dict[str, float] = {}
-        for option in options:
-            runner.restore(snap)
-            runner.apply(detection, option)
-            record = self.play(runner, depth + 1)
-            totals[option.action] = _total(record)
-            executions[option.action] = _rank(record)
-            if best is None or _rank(record) < _rank(best):
-                best = record
-        runner.discard(snap)
-        assert best is not None
+
+        def branch(option: Decision) -> Callable[[], EpisodeRecord]:
+            def play() -> EpisodeRecord:
+                runner.apply(detection, option)
+                return self.play(runner, depth + 1)
+
+            return play
+
+        best, _, totals, executions = _best_branch(
+            runner, [(option.action, branch(option)) for option in options]
+        )
         entry = best.decisions[index]
         entry["reason"] = "oracle: faster in simulation"
         entry["oracle_totals_s"] = totals
@@ -122,22 +120,42 @@ class OracleStrategy:
         return best
 
 
-def _finish_with_continuations(runner: EpisodeRunner, detection: Detection) -> EpisodeRecord:
-    """Finish the episode from ``detection`` with each continuation; keep the faster."""
-    index = len(runner.record.decisions)
+def _best_branch(
+    runner: EpisodeRunner, branches: list[tuple[str, Callable[[], EpisodeRecord]]]
+) -> tuple[EpisodeRecord, str, dict[str, float], dict[str, float]]:
+    """Play each branch from the runner's current state (saved once, restored before each);
+    return the fastest record, its branch's name, and every branch's total and rank [s]."""
     snap = runner.snapshot()
     best: EpisodeRecord | None = None
     best_name = ""
     totals: dict[str, float] = {}
-    for strategy in CONTINUATIONS:
+    executions: dict[str, float] = {}
+    for name, play in branches:
         runner.restore(snap)
-        runner.apply(detection, strategy.decide(detection, runner.context))
-        record = runner.run(strategy)
-        totals[strategy.name] = _total(record)
+        record = play()
+        totals[name] = _total(record)
+        executions[name] = _rank(record)
         if best is None or _rank(record) < _rank(best):
-            best, best_name = record, strategy.name
+            best, best_name = record, name
     runner.discard(snap)
     assert best is not None
+    return best, best_name, totals, executions
+
+
+def _finish_with_continuations(runner: EpisodeRunner, detection: Detection) -> EpisodeRecord:
+    """Finish the episode from ``detection`` with each continuation; keep the faster."""
+    index = len(runner.record.decisions)
+
+    def finish(strategy: Strategy) -> Callable[[], EpisodeRecord]:
+        def play() -> EpisodeRecord:
+            runner.apply(detection, strategy.decide(detection, runner.context))
+            return runner.run(strategy)
+
+        return play
+
+    best, best_name, totals, _ = _best_branch(
+        runner, [(strategy.name, finish(strategy)) for strategy in CONTINUATIONS]
+    )
     if index < len(best.decisions):
         entry = best.decisions[index]
         entry["reason"] = f"oracle depth limit: finished by {best_name} ({entry['reason']})"

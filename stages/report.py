@@ -113,6 +113,13 @@ def _copy_figures(src_dir: Path, pattern: str, dst_dir: Path) -> list[str]:
     return names
 
 
+def _embedded(table: Path) -> list[str]:
+    """A stage's table file as report lines: its title dropped (the report has its own),
+    its sections one level down."""
+    body = table.read_text(encoding="utf-8").split("\n", 1)[-1]
+    return [body.replace("\n## ", "\n### ").strip(), ""]
+
+
 def run(params: Params, root: Path) -> dict[str, Any]:
     """Write report.md and its figures; return what went in."""
     paths = ArtifactPaths(root)
@@ -208,8 +215,7 @@ def run(params: Params, root: Path) -> dict[str, Any]:
     table4 = paths.stage_dir("benchmark") / "buildings" / "buildings.md"
     lines += ["## Table IV: buildings (beyond the paper)", ""]
     if table4.exists():
-        body = table4.read_text(encoding="utf-8").split("\n", 1)[-1]
-        lines += [body.replace("\n## ", "\n### ").strip(), ""]
+        lines += _embedded(table4)
     else:
         lines += [
             "Not run yet: `namo benchmark --envs buildings --name buildings --n 3` makes it.",
@@ -220,8 +226,7 @@ def run(params: Params, root: Path) -> dict[str, Any]:
     if table5.exists():
         # Its own sections (whether the social cost reduces the delay imposed on people,
         # the delay model against the realised delays) come with it, one level down.
-        body = table5.read_text(encoding="utf-8").split("\n", 1)[-1]
-        lines += [body.replace("\n## ", "\n### ").strip(), ""]
+        lines += _embedded(table5)
         lines += [
             f"![the delay each stock pose imposes on passers-by]({name})"
             for name in _copy_figures(paths.stage_dir("people"), "fig_stock_delay.png", out)

@@ -152,14 +152,22 @@ def test_level_none_attaches_no_one() -> None:
     assert busy.count(40.0) == 4 and busy.count(1.0) == busy.min_count
 
 
-def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
+def _standing(starts: list[tuple[float, float]]) -> Pedestrians:
+    """People standing at ``starts`` in a 4 m room (all headed for (3, 3.5)), and a guard
+    for a robot of radius 0.25 m braking at 1 m/s^2; set ``_moving`` to place the robot."""
     scene = _room(4.0)
     grid = rasterize_scene(scene, P.grid.resolution_m)
+    waypoints = np.array([*starts, (3.0, 3.5)])
     crowd = Crowd.spawn(
-        grid.static, grid.spec, np.array([[3.0, 2.0], [3.0, 3.5]]), CrowdConfig(count=1),
-        np.random.default_rng(0), starts=np.array([[2.0, 2.0]]), first_goals=np.array([1]),
+        grid.static, grid.spec, waypoints, CrowdConfig(count=len(starts)),
+        np.random.default_rng(0), starts=np.array(starts),
+        first_goals=np.full(len(starts), len(starts)),
     )  # fmt: skip
-    people = Pedestrians(crowd, P.people, 0.25, 1.0, {})
+    return Pedestrians(crowd, P.people, 0.25, 1.0, {})
+
+
+def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
+    people = _standing([(2.0, 2.0)])
     people._moving = np.array([[1.4, 2.0, 0.25]])  # the robot, 0.1 m short of the person
     waited = [people.guard(0.5, 0.0, 0.0)]
     for t in np.arange(0.5, P.people.yield_after_s + 1.0, 0.5):
@@ -173,14 +181,7 @@ def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
 
 
 def test_backing_away_never_backs_into_someone_behind() -> None:
-    scene = _room(4.0)
-    grid = rasterize_scene(scene, P.grid.resolution_m)
-    crowd = Crowd.spawn(
-        grid.static, grid.spec, np.array([[3.0, 2.0], [0.5, 2.0], [3.0, 3.5]]),
-        CrowdConfig(count=2), np.random.default_rng(0),
-        starts=np.array([[2.0, 2.0], [0.85, 2.0]]), first_goals=np.array([2, 2]),
-    )  # fmt: skip
-    people = Pedestrians(crowd, P.people, 0.25, 1.0, {})
+    people = _standing([(2.0, 2.0), (0.85, 2.0)])
     # The robot between them: 0.1 m short of the one ahead, 0.1 m from the one behind.
     people._moving = np.array([[1.4, 2.0, 0.25]])
     for t in np.arange(0.0, P.people.yield_after_s + 1.0, 0.5):
@@ -191,13 +192,7 @@ def test_backing_away_never_backs_into_someone_behind() -> None:
 
 @pytest.mark.parametrize("gap_m", [0.12, 0.04])
 def test_the_differential_drive_creeps_up_to_the_creep_margin_and_no_closer(gap_m) -> None:
-    scene = _room(4.0)
-    grid = rasterize_scene(scene, P.grid.resolution_m)
-    crowd = Crowd.spawn(
-        grid.static, grid.spec, np.array([[3.0, 2.0], [3.0, 3.5]]), CrowdConfig(count=1),
-        np.random.default_rng(0), starts=np.array([[2.0, 2.0]]), first_goals=np.array([1]),
-    )  # fmt: skip
-    people = Pedestrians(crowd, P.people, 0.25, 1.0, {})
+    people = _standing([(2.0, 2.0)])
     people._moving = np.array([[2.0 - 0.5 - gap_m, 2.0, 0.25]])  # ``gap_m`` short of them
     assert people.guard(0.5, 0.0, 0.0) == (0.0, 0.0, 0.0)  # holonomic: it stops
     people.creep_mps = P.people.creep_speed_mps  # what install() sets on a differential drive
