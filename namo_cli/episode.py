@@ -447,17 +447,20 @@ class EpisodeRunner:
             seen = KnownBox(name, platform.look_at_box(name, outcome), size)
             s.belief.boxes[name] = seen
             s.belief.avoid.add(name)
+            at_stock = s.belief.with_box(KnownBox(name, (*stock_xy, seen.pose[2]), size))
             with s.clock.measure("global_path"):
                 s.path = s.belief.plan((rx, ry), self.goal)
                 expected = None
                 if recovery.redecide_misplaced:
-                    expected = s.belief.with_box(
-                        KnownBox(name, (*stock_xy, seen.pose[2]), size)
-                    ).plan((rx, ry), self.goal)
+                    expected = at_stock.plan((rx, ry), self.goal)
+            if not recovery.redecide_misplaced:
+                # For the record only, not the robot's thinking: outside the clock.
+                expected = at_stock.plan((rx, ry), self.goal)
             misplaced = recovery.redecide_misplaced and (
                 s.path is None
                 or (expected is not None and s.path.length_m > expected.length_m + IN_THE_WAY_M)
             )
+            self._record_rest(s.path, expected, entry, misplaced)
             if misplaced:
                 # Put down where it still blocks the way it was moved for (a few cm off
                 # its stock pose): undecided again, to be detected and decided anew.
@@ -581,6 +584,29 @@ class EpisodeRunner:
                 "attempts": outcome.attempts,
                 "slipped": outcome.slipped,
             }
+        )
+
+    def _record_rest(
+        self,
+        path: GridPath | None,
+        at_stock: GridPath | None,
+        entry: dict[str, Any],
+        redecided: bool,
+    ) -> None:
+        """The rest of the way after a removal, beside what it should have been (issue
+        13: a box set down against a jamb re-blocks the passage it cleared).
+
+        ``rest_path_m`` is planned from where the robot stands with the box where it
+        lies; ``rest_path_at_stock_m`` from there with the box exactly at its stock pose;
+        ``rest_predicted_m`` is the decision's own rest (from the predicted drop-off),
+        when it estimated one. ``None`` where no path exists.
+        """
+        predicted = (entry.get("estimate_parts") or {}).get("rest_length_m")
+        self.record.removals[-1].update(
+            rest_path_m=None if path is None else path.length_m,
+            rest_path_at_stock_m=None if at_stock is None else at_stock.length_m,
+            rest_predicted_m=predicted,
+            rest_redecided=redecided,
         )
 
     def _fall_back(

@@ -35,6 +35,7 @@ from namo_cli.experiments.benchmark import (
     run_in_worker,
 )
 from namo_cli.experiments.pool import run_pool
+from namo_cli.experiments.rest_paths import rest_path_markdown, rest_path_rows
 from namo_cli.factory import make_proposer, make_strategy
 from namo_cli.params import Params
 from namo_cli.pipeline import code_version, write_meta
@@ -253,7 +254,10 @@ def write_outputs(
     if spec.failure_notes:
         # Every failure with its reason, and the recovery counts, under the table.
         text += failure_notes(frame[frame["tier"] == tier])
+    rest = rest_path_rows(frame[frame["tier"] == tier])
+    text += rest_path_markdown(rest)
     write_text(table_path, text)
+    write_parquet(out_dir / f"rest_paths_{tier}.parquet", rest)
     write_parquet(out_dir / "summary.parquet", summary)
     result = {
         "tier": tier,
@@ -304,6 +308,9 @@ def write_set_outputs(
         rows = table_markdown(per_scene, tier, "Per scene", "none")
         text += "\n## Per scene\n\n" + rows[rows.index("| env |") :]
     text += failure_counts(frame)
+    rest = rest_path_rows(frame)
+    text += rest_path_markdown(rest)
+    write_parquet(out_dir / "rest_paths.parquet", rest)
     table_path = out_dir / f"{name}.md"
     write_text(table_path, text)
     write_parquet(out_dir / "summary.parquet", summary)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from namo_cli.episode import run_episode
+from namo_cli.episode import IN_THE_WAY_M, run_episode
 from namo_cli.params import Params
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.stock import make_proposer
@@ -28,3 +28,32 @@ def test_a_box_left_in_the_doorway_is_removed_again(layout: str) -> None:
     assert first["box"] == second["box"] == "box1"
     assert first["outcome"] == "put down in the way: re-detected, to be decided again"
     assert len(rec.removals) == 2
+
+
+@pytest.mark.parametrize("layout", ["doorways_s9_015", "doorways_s9_026"])
+def test_the_record_shows_the_way_reblocked_then_open(layout: str) -> None:
+    """The removal record measures it: the first pull leaves no way, or a much longer
+    one, than the stock pose would; the second leaves the way the stock pose promised."""
+    proposer = make_proposer(PARAMS, Path("unused"))
+    rec = run_episode(resolve_scene(layout), RemovalStrategy(), 0, PARAMS, proposer)
+    first, second = rec.removals
+    assert first["rest_redecided"] and not second["rest_redecided"]
+    assert first["rest_path_m"] is None or (
+        first["rest_path_m"] > first["rest_path_at_stock_m"] + IN_THE_WAY_M
+    )
+    assert second["rest_path_m"] <= 1.1 * second["rest_path_at_stock_m"]
+
+
+def test_doorway_layouts_keep_the_way_open() -> None:
+    """Over development layouts of the doorways family: no episode ends with
+    ``no_path_after_removal``, and every removal that was not decided again leaves a rest
+    of the way within 10 % of the one with the box at its stock pose."""
+    proposer = make_proposer(PARAMS, Path("unused"))
+    for k in range(0, 40, 5):
+        rec = run_episode(
+            resolve_scene(f"doorways_s9_{k:03d}"), RemovalStrategy(), 0, PARAMS, proposer
+        )
+        assert rec.failure_reason != "no_path_after_removal", k
+        for removal in rec.removals:
+            if removal["success"] and not removal["rest_redecided"]:
+                assert removal["rest_path_m"] <= 1.1 * removal["rest_path_at_stock_m"], k
