@@ -88,7 +88,9 @@ def growth(longer: pd.Series, reference: pd.Series) -> pd.Series:
 def rest_path_summary(rows: pd.DataFrame) -> pd.DataFrame:
     """Per (tier, strategy): removals, how many left no path, how many grew more than
     :data:`GROWTH_LIMIT` against the stock pose and against the decision's estimate
-    (slips counted apart), and the largest growths."""
+    (slips counted apart), how many came out that much shorter than estimated (the
+    estimate planned a longer way than the one the removal left), and the largest
+    growths."""
     out = []
     for (tier, strategy), g in rows.groupby(["tier", "strategy"], sort=True):
         vs_stock = growth(g["rest_path_m"], g["rest_path_at_stock_m"])
@@ -105,6 +107,7 @@ def rest_path_summary(rows: pd.DataFrame) -> pd.DataFrame:
                 "max_growth_vs_stock": float(vs_stock.max()) if vs_stock.notna().any() else 0.0,
                 "estimated": int(vs_predicted.notna().sum()),
                 "grown_vs_predicted": int((vs_predicted > GROWTH_LIMIT).sum()),
+                "shorter_than_predicted": int((vs_predicted < -GROWTH_LIMIT).sum()),
                 "max_growth_vs_predicted": float(vs_predicted.max())
                 if vs_predicted.notna().any()
                 else math.nan,
@@ -133,17 +136,18 @@ def rest_path_markdown(rows: pd.DataFrame) -> str:
         "Planned from where the robot stands after each successful removal, with the box "
         "where it lies, against the same plan with the box exactly at its stock pose and "
         f"against the decision's estimate (`ours`). Grown: more than {limit} longer "
-        "(slips in brackets); re-decided: the box was left in the way and decided again.",
+        f"(slips in brackets); shorter: more than {limit} shorter than estimated; "
+        "re-decided: the box was left in the way and decided again.",
         "",
         "| tier | strategy | removals | no path | grown vs stock pose | largest | "
-        "estimated | grown vs estimate | largest | re-decided |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "estimated | grown vs estimate | largest | shorter | re-decided |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in summary.itertuples(index=False):
         lines.append(
             f"| {r.tier} | {r.strategy} | {r.removals} | {r.no_path} | "
             f"{r.grown_vs_stock} ({r.grown_vs_stock_slipped}) | {_pct(r.max_growth_vs_stock)} | "
             f"{r.estimated} | {r.grown_vs_predicted} | {_pct(r.max_growth_vs_predicted)} | "
-            f"{r.redecided} |"
+            f"{r.shorter_than_predicted} | {r.redecided} |"
         )
     return "\n".join(lines) + "\n"

@@ -40,6 +40,7 @@ def _episodes() -> pd.DataFrame:
         [_removal(None, 4.0), _removal(4.1, 4.0)],  # re-blocked, then removed again
         [_removal(6.0, 5.0, slipped=True)],  # a slip: 20 % longer
         [_removal(3.0, 3.0, 2.0)],  # the estimate was 50 % short
+        [_removal(3.0, 3.0, 4.0)],  # the estimate planned a longer way
         [_removal(9.0, 1.0, success=False)],  # failed removals are not counted
         [{"box": "box1", "success": True}],  # an older record without the measure
     ]
@@ -56,7 +57,7 @@ def _episodes() -> pd.DataFrame:
 
 def test_rows_keep_successful_measured_removals_only() -> None:
     rows = rest_path_rows(_episodes())
-    assert len(rows) == 5
+    assert len(rows) == 6
     assert math.isinf(rows["rest_path_m"].iloc[1])
     assert rows["rest_predicted_m"].isna().sum() == 3
 
@@ -71,19 +72,21 @@ def test_growth_marks_no_path_and_missing_reference() -> None:
 
 def test_summary_counts() -> None:
     (summary,) = rest_path_summary(rest_path_rows(_episodes())).to_dict("records")
-    assert summary["removals"] == 5
+    assert summary["removals"] == 6
     assert summary["no_path"] == 1
     assert summary["grown_vs_stock"] == 2  # the re-blocked one and the slip
     assert summary["grown_vs_stock_slipped"] == 1
     assert math.isinf(summary["max_growth_vs_stock"])
-    assert summary["estimated"] == 2
+    assert summary["estimated"] == 3
     assert summary["grown_vs_predicted"] == 1
+    assert summary["shorter_than_predicted"] == 1
     assert abs(summary["max_growth_vs_predicted"] - 0.5) < 1e-12
     assert summary["redecided"] == 1
 
 
 def test_markdown_is_empty_without_measured_removals() -> None:
-    assert rest_path_markdown(rest_path_rows(_episodes().iloc[5:])) == ""
-    assert "| simple | ours | 5 | 1 | 2 (1) | no path |" in rest_path_markdown(
-        rest_path_rows(_episodes())
+    assert rest_path_markdown(rest_path_rows(_episodes().iloc[6:])) == ""
+    assert (
+        "| simple | ours | 6 | 1 | 2 (1) | no path | 3 | 1 | +50.0 % | 1 | 1 |"
+        in rest_path_markdown(rest_path_rows(_episodes()))
     )
