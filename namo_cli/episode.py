@@ -439,7 +439,7 @@ class EpisodeRunner:
             self._sample,
             self.goal,
         )
-        self._record_removal(name, stock_xy, planned.pull.length_m, outcome)
+        self._record_removal(name, stock_xy, planned, outcome)
         size = box.size_m
         rx, ry, _ = platform.pose()
         recovery = platform.recovery
@@ -564,12 +564,13 @@ class EpisodeRunner:
             self._finish(False, Failure.STUCK_NO_PATH, why)
 
     def _record_removal(
-        self, name: str, stock_xy: tuple[float, float], pull_m: float, outcome: RemovalOutcome
+        self, name: str, stock_xy: tuple[float, float], planned: Any, outcome: RemovalOutcome
     ) -> None:
         extra = self.record.extra
         extra["load_attempts"] += len(outcome.attempts)
         extra["load_failures"] += sum(1 for a in outcome.attempts if a.get("result") != "ok")
         extra["slips"] += int(outcome.slipped)
+        fx, fy = outcome.box_final[:2]
         self.record.removals.append(
             {
                 "box": name,
@@ -580,7 +581,12 @@ class EpisodeRunner:
                 "task_plan": list(outcome.task_plan),
                 "stock_xy_m": list(stock_xy),
                 "box_final": list(outcome.box_final),
-                "pull_length_m": pull_m,
+                # Where physics left the box against where it was to go [m] (a box
+                # pulled out of a doorway can catch on the jamb).
+                "stock_error_m": math.hypot(fx - stock_xy[0], fy - stock_xy[1]),
+                "pull_length_m": planned.pull.length_m,
+                # The clearance the pull kept from obstacles [m]: 0 for a flush pull.
+                "pull_clearance_m": planned.pull_clearance_m,
                 "attempts": outcome.attempts,
                 "slipped": outcome.slipped,
             }

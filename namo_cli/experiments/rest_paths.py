@@ -34,6 +34,7 @@ REST_COLUMNS = (
     "seed",
     "box",
     "slipped",
+    "stock_error_m",
     "rest_path_m",
     "rest_path_at_stock_m",
     "rest_predicted_m",
@@ -43,9 +44,20 @@ REST_COLUMNS = (
 #: A rest of the way this much longer than the reference counts as grown (issue 13: 10 %).
 GROWTH_LIMIT = 0.10
 
+#: A box this far from its stock pose [m] counts as left elsewhere (the removal samples'
+#: ``collect_costs.stock_tolerance_m``).
+OFF_STOCK_M = 0.10
+
 
 def _length(value: Any) -> float:
     return float(value) if isinstance(value, (int, float)) else math.nan
+
+
+def _stock_error_m(removal: dict[str, Any]) -> float:
+    if "stock_error_m" in removal:
+        return _length(removal["stock_error_m"])
+    (fx, fy, *_), (sx, sy) = removal["box_final"], removal["stock_xy_m"]
+    return math.hypot(fx - sx, fy - sy)
 
 
 def rest_path_rows(episodes: pd.DataFrame) -> pd.DataFrame:
@@ -68,6 +80,7 @@ def rest_path_rows(episodes: pd.DataFrame) -> pd.DataFrame:
                     int(ep.seed),
                     removal["box"],
                     bool(removal.get("slipped", False)),
+                    _stock_error_m(removal),
                     *lengths,
                     _length(removal.get("rest_predicted_m")),
                     bool(removal.get("rest_redecided", False)),
@@ -101,6 +114,7 @@ def rest_path_summary(rows: pd.DataFrame) -> pd.DataFrame:
                 "tier": tier,
                 "strategy": strategy,
                 "removals": len(g),
+                "off_stock": int((g["stock_error_m"] > OFF_STOCK_M).sum()),
                 "no_path": int((~g["rest_path_m"].map(math.isfinite)).sum()),
                 "grown_vs_stock": int(grown.sum()),
                 "grown_vs_stock_slipped": int((grown & g["slipped"]).sum()),
@@ -139,13 +153,13 @@ def rest_path_markdown(rows: pd.DataFrame) -> str:
         f"(slips in brackets); shorter: more than {limit} shorter than estimated; "
         "re-decided: the box was left in the way and decided again.",
         "",
-        "| tier | strategy | removals | no path | grown vs stock pose | largest | "
+        "| tier | strategy | removals | off stock | no path | grown vs stock pose | largest | "
         "estimated | grown vs estimate | largest | shorter | re-decided |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in summary.itertuples(index=False):
         lines.append(
-            f"| {r.tier} | {r.strategy} | {r.removals} | {r.no_path} | "
+            f"| {r.tier} | {r.strategy} | {r.removals} | {r.off_stock} | {r.no_path} | "
             f"{r.grown_vs_stock} ({r.grown_vs_stock_slipped}) | {_pct(r.max_growth_vs_stock)} | "
             f"{r.estimated} | {r.grown_vs_predicted} | {_pct(r.max_growth_vs_predicted)} | "
             f"{r.shorter_than_predicted} | {r.redecided} |"

@@ -27,6 +27,7 @@ def _removal(
         "box": "box1",
         "success": success,
         "slipped": slipped,
+        "stock_error_m": 0.3 if rest is None else 0.01,
         "rest_path_m": rest,
         "rest_path_at_stock_m": at_stock,
         "rest_predicted_m": predicted,
@@ -74,6 +75,7 @@ def test_summary_counts() -> None:
     (summary,) = rest_path_summary(rest_path_rows(_episodes())).to_dict("records")
     assert summary["removals"] == 6
     assert summary["no_path"] == 1
+    assert summary["off_stock"] == 1
     assert summary["grown_vs_stock"] == 2  # the re-blocked one and the slip
     assert summary["grown_vs_stock_slipped"] == 1
     assert math.isinf(summary["max_growth_vs_stock"])
@@ -87,6 +89,6 @@ def test_summary_counts() -> None:
 def test_markdown_is_empty_without_measured_removals() -> None:
     assert rest_path_markdown(rest_path_rows(_episodes().iloc[6:])) == ""
     assert (
-        "| simple | ours | 6 | 1 | 2 (1) | no path | 3 | 1 | +50.0 % | 1 | 1 |"
+        "| simple | ours | 6 | 1 | 1 | 2 (1) | no path | 3 | 1 | +50.0 % | 1 | 1 |"
         in rest_path_markdown(rest_path_rows(_episodes()))
     )
