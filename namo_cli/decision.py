@@ -135,6 +135,8 @@ def removal_time_s(
             rest_length_m=rest,
             rest_time_s=rest_time,
             rest_planned=float(path is not None),
+            drop_off_x_m=drop[0],
+            drop_off_y_m=drop[1],
         )
     return predicted_removal_s + rest_time
 

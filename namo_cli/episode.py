@@ -585,6 +585,8 @@ class EpisodeRunner:
                 # pulled out of a doorway can catch on the jamb).
                 "stock_error_m": math.hypot(fx - stock_xy[0], fy - stock_xy[1]),
                 "pull_length_m": planned.pull.length_m,
+                "pull_end_xy_m": [float(v) for v in planned.pull.robot_poses[-1][:2]],
+                "robot_after_xy_m": list(self.platform.pose()[:2]),
                 # The clearance the pull kept from obstacles [m]: 0 for a flush pull.
                 "pull_clearance_m": planned.pull_clearance_m,
                 "attempts": outcome.attempts,
