@@ -131,6 +131,7 @@ cost:                         # removal-time estimator input (III-C, appendix C)
 
 decision:                     # the decision of `ours`, beyond the paper
   boxes_in_view: true         # cost both options' paths with the seen boxes they touch (around them, or one removal each)
+  rest_from: pull_end         # where the rest of the way starts: the planned pull's end | translated (grasp offset moved to the stock pose)
 
 collect_costs:                # stage collect-costs: real removals in pybullet
   n: 1000                     # the paper: 100; more here (removals are cheap); the 100-sample row is on the learning curve

@@ -96,6 +96,7 @@ def removal_time_s(
     parts: dict[str, float] | None = None,
     traverse_s: Any = None,
     rest_cost_s: Any = None,
+    drop_xy_m: tuple[float, float] | None = None,
 ) -> float:
     """Eq. (5): predicted removal time + the rest of the way from the drop-off [s].
 
@@ -112,10 +113,11 @@ def removal_time_s(
 
     ``rest_cost_s``, when given, times the planned rest instead, as
     ``rest_cost_s(belief_with_the_box_placed, path, drop_off_xy)`` [s] (the boxes in view
-    on it counted: :mod:`namo_cli.boxes_in_view`).
+    on it counted: :mod:`namo_cli.boxes_in_view`). ``drop_xy_m``, when given, is the
+    drop-off instead of :func:`drop_off_xy`'s (the end of the removal's planned pull).
     """
     box = detection.box
-    drop = drop_off_xy(detection, stock, robot_radius_m)
+    drop = drop_off_xy(detection, stock, robot_radius_m) if drop_xy_m is None else drop_xy_m
     # A turned stock pose (stock.turned) puts the box down turned.
     yaw = box.pose[2] if stock.yaw_rad is None else stock.yaw_rad
     placed = KnownBox(box.name, (stock.x_m, stock.y_m, yaw), box.size_m)

@@ -91,10 +91,15 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
         suffix = tier_spec(tier).file_suffix
         paths = ArtifactPaths(root)
         in_view = params.decision.boxes_in_view
+        rest_from = params.decision.rest_from
         if params.cost.model == "cnn":
             from namo_cli.cost.estimator import load_cost_estimator
 
-            return OursStrategy(load_cost_estimator(paths.cost_net(suffix)), boxes_in_view=in_view)
+            return OursStrategy(
+                load_cost_estimator(paths.cost_net(suffix)),
+                boxes_in_view=in_view,
+                rest_from=rest_from,
+            )
         from namo_cli.cost.feature_estimator import load_feature_estimator
 
         model = params.cost.model
@@ -103,7 +108,7 @@ def make_strategy(name: str, params: Params, root: Path, tier: str = "simple") -
             raise NamoInputError(
                 f"{paths.cost_model(model, suffix)} holds a {estimator.name} model, not {model}"
             )
-        return OursStrategy(estimator, boxes_in_view=in_view)
+        return OursStrategy(estimator, boxes_in_view=in_view, rest_from=rest_from)
     if name in (plugins := plugin_strategies()):
         return _plugin(plugins[name].load(), name, params, root, tier)
     if is_strategy_reference(name):

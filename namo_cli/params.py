@@ -360,6 +360,12 @@ class DecisionParams:
         "better of re-planning around them and one more removal each "
         "(namo_cli/boxes_in_view.py); false: the paper's one-step estimates",
     )
+    rest_from: Literal["pull_end", "translated"] = _p(
+        "pull_end",
+        "where eq. (5)'s rest of the way starts: the end of the removal's planned pull "
+        "(where the robot will stand), or the grasp offset translated to the stock pose "
+        "(the estimate before the pull is planned; 0.15-0.67 m off in Table II)",
+    )
 
 
 @dataclass(frozen=True)

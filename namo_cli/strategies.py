@@ -267,11 +267,16 @@ class OursStrategy:
 
     Attributes:
         estimator: The removal-time estimator (the cost network).
+        boxes_in_view: Charge both options' paths for the seen boxes they touch.
+        rest_from: ``pull_end``: the rest of the way starts where the planned pull leaves
+            the robot (when the removal was planned); ``translated``: at the grasp offset
+            translated to the stock pose (:func:`~namo_cli.decision.drop_off_xy`).
     """
 
     estimator: CostEstimator
     name: str = "ours"
     boxes_in_view: bool = True
+    rest_from: str = "pull_end"
 
     def decide(self, detection: Detection, ctx: StrategyContext) -> Decision:
         detour = plan_detour(detection, ctx)
@@ -316,6 +321,7 @@ class OursStrategy:
                         parts,
                         ctx.traverse_s,
                         self._rest_cost(detection, ctx, predicted, parts),
+                        self._drop_off(plan),
                     )
             if stock.unseen is not None:
                 # The stated risk of an unseen movable on the pose (stock.known_space).
@@ -335,6 +341,13 @@ class OursStrategy:
                 parts, ctx.people_delay_s, bypass_s, removal_s, detection, stock, plan
             )
         return choose(bypass_s, removal_s, detour, stock, parts, plan)
+
+    def _drop_off(self, plan: Any) -> tuple[float, float] | None:
+        """Where the robot will stand after unloading, when the removal was planned."""
+        if self.rest_from != "pull_end" or plan is None or isinstance(plan, str):
+            return None
+        x, y = plan.pull.robot_poses[-1][:2]
+        return (float(x), float(y))
 
     def _rest_cost(
         self, detection: Detection, ctx: StrategyContext, each_s: float, parts: dict[str, float]
