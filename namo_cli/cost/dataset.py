@@ -26,7 +26,7 @@ COLUMNS: tuple[str, ...] = (
     *("robot_x_m", "robot_y_m", "robot_yaw_rad"),
     *("box_x_m", "box_y_m", "box_yaw_rad", "box_size_x_m", "box_size_y_m"),
     *("stock_x_m", "stock_y_m", "stock_move_m", "stock_social_cost"),
-    *("nav_length_m", "pull_length_m", "success", "failure_reason"),
+    *("nav_length_m", "pull_length_m", "pull_rotation_rad", "success", "failure_reason"),
     *("planning_s", "stock_planning_s", "task_planning_s", "motion_planning_s"),
     *("execution_s", "nav_s", "load_s", "pull_s", "unload_s", "total_s"),
     *("box_final_x_m", "box_final_y_m", "box_final_yaw_rad", "draws"),

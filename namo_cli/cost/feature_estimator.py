@@ -45,6 +45,14 @@ def plan_lengths(plan: Any) -> tuple[float, float]:
     return nav_m, float(plan.pull.length_m)
 
 
+def plan_rotation_rad(plan: Any) -> float:
+    """How far the box turns along a removal plan's pull, summed over its steps [rad]."""
+    yaw = np.asarray(plan.pull.box_poses, dtype=float)[:, 2]
+    if len(yaw) < 2:
+        return 0.0
+    return float(np.abs(np.angle(np.exp(1j * np.diff(yaw)))).sum())
+
+
 def situation_row(
     spec: GridSpec,
     robot_pose: tuple[float, float, float],
@@ -54,6 +62,7 @@ def situation_row(
     lengths_m: tuple[float, float],
     mask_px: int,
     mask_resolution_m: float,
+    rotation_rad: float = math.nan,
 ) -> pd.DataFrame:
     """One situation as a one-row frame of the dataset's feature columns.
 
@@ -66,6 +75,7 @@ def situation_row(
         lengths_m: Planned approach and pull lengths [m] (NaN when not planned).
         mask_px: Mask side [px].
         mask_resolution_m: Mask cell side [m/px].
+        rotation_rad: How far the planned pull turns the box [rad] (NaN when not planned).
     """
     window = mask_window(spec, robot_pose[:2], mask_px, mask_resolution_m)
     row = {
@@ -82,6 +92,7 @@ def situation_row(
         "stock_move_m": math.hypot(stock_xy_m[0] - box_pose[0], stock_xy_m[1] - box_pose[1]),
         "nav_length_m": lengths_m[0],
         "pull_length_m": lengths_m[1],
+        "pull_rotation_rad": rotation_rad,
         "mask_resolution_m": mask_resolution_m,
         "mask_origin_x_m": window.coarse.origin_x_m,
         "mask_origin_y_m": window.coarse.origin_y_m,
@@ -138,6 +149,7 @@ class FeatureRemovalTime:
             lengths,
             self.mask_px,
             self.mask_resolution_m,
+            plan_rotation_rad(plan) if plan is not None else math.nan,
         )
         masks = removal_masks(
             static,

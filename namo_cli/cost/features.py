@@ -10,9 +10,11 @@ Two groups, by what the decision must have done to know them:
 * **Geometry** (:data:`GEOMETRY_FEATURES`): robot, box and stock pose, box size and the
   static mask: known at the detection, once the stock pose is proposed;
 * **Planned** (:data:`PLANNED_FEATURES`): the lengths of the planned approach (A* to the
-  grasp pose) and pull (the lattice path): known only after the removal's motion plan has
-  been made. The dataset records them; a decision that uses them must run that planner
-  (tens of ms: ``motion_planning_s``) before it decides.
+  grasp pose) and pull (the lattice path), and how far the pull turns the box (a short
+  pull that turns a square box a quarter turn takes as long as a long straight one):
+  known only after the removal's motion plan has been made. The dataset records them; a
+  decision that uses them must run that planner (tens of ms: ``motion_planning_s``)
+  before it decides.
 
 Every feature is invariant under the 8 rotations/flips of the window except
 ``start_turn_rad`` and ``grasp_turn_rad``, which are measured against the robot's recorded
@@ -44,6 +46,7 @@ FEATURES: dict[str, str] = {
     "pull_length_m": "planned pull length: the lattice path with the box [m]",
     "nav_excess_m": "nav_length_m - robot_box_m: how far the approach winds [m]",
     "pull_excess_m": "pull_length_m - stock_move_m: how far the pull winds [m]",
+    "pull_rotation_rad": "how far the box turns along the planned pull, summed [rad]",
     "stock_move_m": "box centre displacement to the stock pose [m]",
     "robot_box_m": "robot centre to box centre at detection [m]",
     "robot_stock_m": "robot centre to the stock pose's centre [m]",
@@ -70,6 +73,7 @@ PLANNED_FEATURES: tuple[str, ...] = (
     "pull_length_m",
     "nav_excess_m",
     "pull_excess_m",
+    "pull_rotation_rad",
 )
 #: Features known at the detection with the stock pose proposed, before any motion plan.
 GEOMETRY_FEATURES: tuple[str, ...] = tuple(n for n in FEATURE_NAMES if n not in PLANNED_FEATURES)
@@ -78,6 +82,7 @@ REQUIRED_COLUMNS: tuple[str, ...] = (
     *("robot_x_m", "robot_y_m", "robot_yaw_rad"),
     *("box_x_m", "box_y_m", "box_yaw_rad", "box_size_x_m", "box_size_y_m"),
     *("stock_x_m", "stock_y_m", "stock_move_m", "nav_length_m", "pull_length_m"),
+    "pull_rotation_rad",
     *("mask_resolution_m", "mask_origin_x_m", "mask_origin_y_m"),
 )
 
@@ -271,6 +276,7 @@ def feature_frame(
         "pull_length_m": col("pull_length_m"),
         "nav_excess_m": col("nav_length_m") - robot_box,
         "pull_excess_m": col("pull_length_m") - col("stock_move_m"),
+        "pull_rotation_rad": col("pull_rotation_rad"),
         "stock_move_m": col("stock_move_m"),
         "robot_box_m": robot_box,
         "robot_stock_m": np.hypot(*(stock - robot).T),

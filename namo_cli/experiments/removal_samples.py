@@ -52,7 +52,7 @@ import numpy as np
 from namo_cli.artifacts import params_digest
 from namo_cli.belief import Belief, KnownBox, distance_to_box_m
 from namo_cli.cost.dataset import MASK_COLUMNS, empty_row
-from namo_cli.cost.feature_estimator import plan_lengths
+from namo_cli.cost.feature_estimator import plan_lengths, plan_rotation_rad
 from namo_cli.cost.masks import mask_window, masks_fit, removal_masks
 from namo_cli.decision import Detection
 from namo_cli.errors import SceneError
@@ -401,6 +401,7 @@ class SampleRunner:
             return row
         # The same lengths the decision-time estimator reads (one definition).
         row["nav_length_m"], row["pull_length_m"] = plan_lengths(planned)
+        row["pull_rotation_rad"] = plan_rotation_rad(planned)
         assert outcome is not None
         _action_times(row, outcome.actions)
         fx, fy, fyaw = outcome.box_final

@@ -36,6 +36,7 @@ def _row(**over: float) -> dict[str, float]:
         robot_x_m=0.0, robot_y_m=0.0, robot_yaw_rad=0.0,
         box_x_m=1.0, box_y_m=0.0, box_yaw_rad=0.0, box_size_x_m=0.4, box_size_y_m=0.3,
         stock_x_m=1.0, stock_y_m=0.6, stock_move_m=0.6, nav_length_m=0.9, pull_length_m=0.7,
+        pull_rotation_rad=0.0,
         mask_resolution_m=RES, mask_origin_x_m=-PX * RES / 2, mask_origin_y_m=-PX * RES / 2,
     )  # fmt: skip
     row.update(over)

@@ -15,6 +15,7 @@ from namo_cli.cost.feature_estimator import (
     FeatureRemovalTime,
     load_feature_estimator,
     plan_lengths,
+    plan_rotation_rad,
     situation_row,
 )
 from namo_cli.cost.features import FEATURE_NAMES, feature_matrix
@@ -30,7 +31,12 @@ STATIC = np.zeros(SPEC.shape, dtype=bool)
 STATIC[:, :8] = STATIC[:, -8:] = STATIC[:8, :] = STATIC[-8:, :] = True
 STATIC[100:140, 150:160] = True
 PLAN = SimpleNamespace(
-    nav_xy=np.array([[2.0, 3.0], [2.6, 3.0]]), pull=SimpleNamespace(length_m=0.8)
+    nav_xy=np.array([[2.0, 3.0], [2.6, 3.0]]),
+    # the box turns a quarter turn one way and back a little
+    pull=SimpleNamespace(
+        length_m=0.8,
+        box_poses=np.array([[3.0, 3.0, 3.0], [3.0, 3.4, 3.0 + math.pi / 2], [3.0, 3.8, 4.5]]),
+    ),
 )
 QUICK = FamilyConfig(gbt_max_iter=20)
 
@@ -58,6 +64,14 @@ def test_plan_lengths() -> None:
     assert plan_lengths(PLAN) == pytest.approx((0.6, 0.8))
 
 
+def test_plan_rotation_sums_the_turns_across_the_wrap() -> None:
+    turned = 3.0 + math.pi / 2
+    # 3.0 -> 3.0 + pi/2 wraps past pi: a quarter turn, not three quarters
+    assert plan_rotation_rad(PLAN) == pytest.approx(math.pi / 2 + abs(4.5 - turned))
+    still = SimpleNamespace(pull=SimpleNamespace(box_poses=np.zeros((1, 3))))
+    assert plan_rotation_rad(still) == 0.0
+
+
 @pytest.mark.parametrize("family", SAVABLE_FAMILIES)
 def test_every_savable_family_round_trips_to_the_same_prediction(
     tmp_path: Path, family: str
@@ -80,13 +94,16 @@ def test_the_decision_sees_the_features_the_dataset_would_record() -> None:
     sit = _situation()
     row = situation_row(
         SPEC, (2.0, 3.0, 0.3), sit["box_pose"], sit["box_size_m"], sit["stock_xy_m"],
-        (0.6, 0.8), 40, 0.225,
+        (0.6, 0.8), 40, 0.225, plan_rotation_rad(PLAN),
     )  # fmt: skip
     masks = removal_masks(STATIC, SPEC, (2.0, 3.0), (3.0, 3.0, 0.0), (0.4, 0.4), (3.0, 4.0))
     feats = feature_matrix(row, masks[None])
     assert feats[0, FEATURE_NAMES.index("stock_move_m")] == pytest.approx(1.0)
     assert feats[0, FEATURE_NAMES.index("nav_length_m")] == pytest.approx(0.6)
     assert feats[0, FEATURE_NAMES.index("start_turn_rad")] == pytest.approx(0.3)
+    assert feats[0, FEATURE_NAMES.index("pull_rotation_rad")] == pytest.approx(
+        plan_rotation_rad(PLAN)
+    )
     assert est.predict_s(**sit) == pytest.approx(float(model.predict(feats, None)[0]))
 
 
