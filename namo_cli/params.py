@@ -328,7 +328,7 @@ class CostParams:
         "mean", "cnn",
     ] = _p(
         "linear",
-        "the removal-time estimator `ours` uses: linear (ridge on 21 features known before "
+        "the removal-time estimator `ours` uses: linear (ridge on 22 features known before "
         "acting, planned lengths included; the default: it meets the cross-validation "
         "targets on both tiers and transfers to the benchmark) | gbt (gradient-boosted trees "
         "on the same features: best cross-validated on pybullet, biased on Table II's d) | "
