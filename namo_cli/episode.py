@@ -225,8 +225,8 @@ class EpisodeRunner:
             p.robot.speed_mps,
             p.robot.radius_m,
             planning_belief=own,
-            traverse_s=lambda path: platform.traverse_s(
-                path.length_m, self.spec.cells_to_world(path.cells)
+            traverse_s=lambda path, yaw_rad=None: platform.traverse_s(
+                path.length_m, self.spec.cells_to_world(path.cells), yaw_rad
             ),
             plan_removal=plan_removal,
             known_space=known_space,

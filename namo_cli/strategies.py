@@ -94,22 +94,21 @@ class StrategyContext:
     speed_mps: float
     robot_radius_m: float
     planning_belief: Belief | None = None
-    traverse_s: Callable[[GridPath], float] | None = None
+    traverse_s: Callable[..., float] | None = None
     plan_removal: Callable[[KnownBox, tuple[float, float]], Any] | None = None
     known_space: KnownSpaceSearch | None = None
     excluded_stock: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
     scan: Scan | None = None
     people_delay_s: Callable[[float], float] | None = None
 
-    def time_along_s(self, path: GridPath | None) -> float:
-        """Time to follow ``path`` [s]: the platform's model, else eq. (4)'s length / speed."""
+    def time_along_s(self, path: GridPath | None, yaw_rad: float | None = None) -> float:
+        """Time to follow ``path`` [s] from heading ``yaw_rad`` (the robot's own when
+        None): the platform's model, else eq. (4)'s length / speed."""
         if path is None:
             return math.inf
-        return (
-            self.traverse_s(path)
-            if self.traverse_s is not None
-            else bypass_time_s(path, self.speed_mps)
-        )
+        if self.traverse_s is None:
+            return bypass_time_s(path, self.speed_mps)
+        return self.traverse_s(path) if yaw_rad is None else self.traverse_s(path, yaw_rad)
 
 
 class Strategy(Protocol):
@@ -319,8 +318,8 @@ class OursStrategy:
                         ctx.robot_radius_m,
                         ctx.speed_mps,
                         parts,
-                        ctx.traverse_s,
-                        self._rest_cost(detection, ctx, predicted, parts),
+                        self._rest_time(ctx, plan),
+                        self._rest_cost(detection, ctx, predicted, parts, plan),
                         self._drop_off(plan),
                     )
             if stock.unseen is not None:
@@ -349,16 +348,39 @@ class OursStrategy:
         x, y = plan.pull.robot_poses[-1][:2]
         return (float(x), float(y))
 
+    def _drop_off_yaw(self, plan: Any) -> float | None:
+        """The robot's heading [rad] after unloading, when the removal was planned (a
+        differential drive that pulled backwards first turns to face the way on)."""
+        if self.rest_from != "pull_end" or plan is None or isinstance(plan, str):
+            return None
+        return float(plan.pull.robot_poses[-1][2])
+
+    def _rest_time(self, ctx: StrategyContext, plan: Any) -> Callable[[GridPath], float] | None:
+        """The platform's time along the rest of the way, from the drop-off's heading."""
+        if ctx.traverse_s is None:
+            return None
+        yaw = self._drop_off_yaw(plan)
+        return lambda path: ctx.time_along_s(path, yaw)
+
     def _rest_cost(
-        self, detection: Detection, ctx: StrategyContext, each_s: float, parts: dict[str, float]
+        self,
+        detection: Detection,
+        ctx: StrategyContext,
+        each_s: float,
+        parts: dict[str, float],
+        plan: Any = None,
     ) -> Callable[[Belief, GridPath, tuple[float, float]], float] | None:
         """The rest after the removal, timed with the boxes in view on it counted."""
         if not self.boxes_in_view:
             return None
+        yaw = self._drop_off_yaw(plan)
+
+        def time_s(path: GridPath | None) -> float:
+            return ctx.time_along_s(path, yaw)
 
         def rest_s(trial: Belief, path: GridPath, drop: tuple[float, float]) -> float:
             cost = path_with_boxes_s(
-                trial, path, drop, detection.goal_xy_m, ctx.time_along_s, each_s,
+                trial, path, drop, detection.goal_xy_m, time_s, each_s,
                 trial.avoid | {detection.box.name},
             )  # fmt: skip
             _in_view_parts(parts, "rest", cost)

@@ -91,9 +91,12 @@ class Platform(Protocol):
         ``stuck``, ``budget``)."""
         ...
 
-    def traverse_s(self, length_m: float, path_xy: np.ndarray) -> float:
+    def traverse_s(
+        self, length_m: float, path_xy: np.ndarray, yaw_rad: float | None = None
+    ) -> float:
         """Predicted time to follow a path of ``length_m`` through ``(N, 2)`` points [m]
-        from where the robot is [s]."""
+        from where the robot is [s], starting at heading ``yaw_rad`` [rad] (the robot's
+        own when None; a removal's rest starts at the heading its pull ends with)."""
         ...
 
     def visible_area(self, belief: Belief, name: str, last_scan: LidarScan) -> np.ndarray:

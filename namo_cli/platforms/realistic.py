@@ -150,15 +150,18 @@ class RealisticPlatform:
         )
         return result.reason
 
-    def traverse_s(self, length_m: float, path_xy: np.ndarray) -> float:
+    def traverse_s(
+        self, length_m: float, path_xy: np.ndarray, yaw_rad: float | None = None
+    ) -> float:
         """Length / cruise speed plus the turns in place of the differential drive.
 
         The base turns in place where the path's heading (over :data:`TURN_SAMPLE_M`
         steps) changes by more than the drive's in-place threshold, and first to face the
-        path; each such turn takes its angle over the achieved yaw rate
-        (``yaw_rate_radps`` x ``turn_efficiency``).
+        path from ``yaw_rad`` (its own heading when None); each such turn takes its angle
+        over the achieved yaw rate (``yaw_rate_radps`` x ``turn_efficiency``).
         """
-        return traverse_time_s(length_m, path_xy, self.pose()[2], self.params)
+        yaw = self.pose()[2] if yaw_rad is None else yaw_rad
+        return traverse_time_s(length_m, path_xy, yaw, self.params)
 
     def visible_area(self, belief: Belief, name: str, last_scan: LidarScan) -> np.ndarray:
         """The union of the last :data:`VISIBILITY_SCANS` scans (one noisy scan leaves

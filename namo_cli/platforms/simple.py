@@ -94,7 +94,9 @@ class SimplePlatform:
         )
         return "reached" if result.reached else result.reason
 
-    def traverse_s(self, length_m: float, path_xy: np.ndarray) -> float:
+    def traverse_s(
+        self, length_m: float, path_xy: np.ndarray, yaw_rad: float | None = None
+    ) -> float:
         """Eq. (4): length / cruise speed (a holonomic base needs no turns)."""
         return length_m / self.params.robot.speed_mps
 
