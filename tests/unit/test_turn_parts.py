@@ -21,3 +21,41 @@ def test_no_turn_part_without_a_finite_option() -> None:
     parts = {"detour_length_m": math.inf, "detour_time_s": math.inf}
     turn_parts(parts, 0.5)
     assert "detour_turn_s" not in parts and "rest_turn_s" not in parts
+
+
+def test_the_rest_is_timed_from_the_heading_the_pull_ends_with() -> None:
+    """A differential drive that pulled backwards first turns to face the way on: the
+    same path from the opposite heading costs the half turn over the achieved yaw rate."""
+    import numpy as np
+
+    from namo_cli.params import Params
+    from namo_cli.platforms.realistic import traverse_time_s
+    from namo_cli.platforms.tiers import realistic_params
+
+    params = realistic_params(Params())
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    facing = traverse_time_s(2.0, path, 0.0, params)
+    away = traverse_time_s(2.0, path, math.pi, params)
+    r = params.realistic
+    assert facing == pytest.approx(2.0 / params.robot.speed_mps)
+    assert away - facing == pytest.approx(math.pi / (r.yaw_rate_radps * r.turn_efficiency))
+
+
+def test_the_context_passes_the_start_heading_to_the_platform() -> None:
+    import numpy as np
+
+    from namo_cli.geometry.astar import GridPath
+    from namo_cli.strategies import StrategyContext
+
+    seen: list[float | None] = []
+
+    def traverse_s(path: GridPath, yaw_rad: float | None = None) -> float:
+        seen.append(yaw_rad)
+        return 1.0
+
+    ctx = StrategyContext(None, None, None, None, 0.5, 0.25, traverse_s=traverse_s)  # type: ignore[arg-type]
+    path = GridPath(np.zeros((2, 2), dtype=np.int64), 1.0)
+    ctx.time_along_s(path)
+    ctx.time_along_s(path, 2.5)
+    assert seen == [None, 2.5]
+    assert StrategyContext(None, None, None, None, 0.5, 0.25).time_along_s(path) == 2.0  # type: ignore[arg-type]
