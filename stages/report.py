@@ -26,6 +26,7 @@ from namo_cli.experiments.estimates import (
     estimate_pairs,
     plot_estimates,
 )
+from namo_cli.experiments.rest_paths import rest_path_markdown, rest_path_rows
 from namo_cli.figures import save_strategy_panels, save_total_time_bars
 from namo_cli.params import Params
 from namo_cli.pipeline import write_meta
@@ -189,6 +190,11 @@ def run(params: Params, root: Path) -> dict[str, Any]:
         plot_estimates(pairs, out / "estimates.png")
         figures.append("estimates.png")
         lines += ["![predicted vs realised time to goal](estimates.png)", ""]
+
+    rest = rest_path_markdown(rest_path_rows(episodes))
+    if rest:
+        # Does a removal keep the way open, and was the rest of the way what `ours` expected?
+        lines += [rest.strip().replace("## The rest", "## Tables II-III: the rest", 1), ""]
 
     f_rows = episodes[(episodes["scene"] == "f") & (episodes["tier"] == "simple")]
     if len(f_rows):

@@ -28,6 +28,9 @@ def test_report_after_a_tiny_benchmark(tmp_path: Path) -> None:
         assert (tmp_path / "report" / name).stat().st_size > 5_000
         assert f"]({name})" in text
     assert "Not run yet: `namo benchmark --envs buildings" in text
+    # removal removes in e and f: the rest of the way after each removal is summarised
+    assert "## Tables II-III: the rest of the way after each removal" in text
+    assert "| simple | removal | 3 | 0 | 0 | 0 (0) |" in text
 
 
 def test_report_carries_table_4_when_the_buildings_ran(tmp_path: Path) -> None:
