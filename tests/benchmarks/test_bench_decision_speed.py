@@ -31,7 +31,8 @@ STATIC = np.zeros(SPEC.shape, dtype=bool)
 STATIC[100:110, :] = True
 ARGS = (STATIC, SPEC, (3.0, 1.5), (4.0, 1.6, 0.0), (0.4, 0.3), (4.3, 0.9))
 PLAN = SimpleNamespace(
-    nav_xy=np.array([[3.0, 1.5], [3.6, 1.6]]), pull=SimpleNamespace(length_m=0.8)
+    nav_xy=np.array([[3.0, 1.5], [3.6, 1.6]]),
+    pull=SimpleNamespace(length_m=0.8, box_poses=np.array([[4.0, 1.5, 0.0], [4.0, 2.3, 0.0]])),
 )
 
 
