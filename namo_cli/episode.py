@@ -450,7 +450,6 @@ class EpisodeRunner:
             at_stock = s.belief.with_box(KnownBox(name, (*stock_xy, seen.pose[2]), size))
             with s.clock.measure("global_path"):
                 s.path = s.belief.plan((rx, ry), self.goal)
-                expected = None
                 if recovery.redecide_misplaced:
                     expected = at_stock.plan((rx, ry), self.goal)
             if not recovery.redecide_misplaced:

@@ -310,6 +310,12 @@ class OursStrategy:
                         robot_yaw_rad=detection.robot_yaw_rad,
                     )
                     each_s = predicted
+                    end = self._pull_end(plan)
+                    yaw = None if end is None else end[2]
+
+                    def rest_time_s(path: GridPath | None) -> float:
+                        return ctx.time_along_s(path, yaw)
+
                     removal_s = removal_time_s(
                         predicted,
                         ctx.planning_belief or ctx.belief,
@@ -318,9 +324,9 @@ class OursStrategy:
                         ctx.robot_radius_m,
                         ctx.speed_mps,
                         parts,
-                        self._rest_time(ctx, plan),
-                        self._rest_cost(detection, ctx, predicted, parts, plan),
-                        self._drop_off(plan),
+                        rest_time_s,
+                        self._rest_cost(detection, ctx, predicted, parts, rest_time_s),
+                        None if end is None else end[:2],
                     )
             if stock.unseen is not None:
                 # The stated risk of an unseen movable on the pose (stock.known_space).
@@ -341,26 +347,14 @@ class OursStrategy:
             )
         return choose(bypass_s, removal_s, detour, stock, parts, plan)
 
-    def _drop_off(self, plan: Any) -> tuple[float, float] | None:
-        """Where the robot will stand after unloading, when the removal was planned."""
+    def _pull_end(self, plan: Any) -> tuple[float, float, float] | None:
+        """Where the robot will stand after unloading, ``(x [m], y [m], yaw [rad])``: the
+        end of the planned pull (a differential drive that pulled backwards first turns
+        to face the way on); None when the rest starts at the translated drop-off."""
         if self.rest_from != "pull_end" or plan is None or isinstance(plan, str):
             return None
-        x, y = plan.pull.robot_poses[-1][:2]
-        return (float(x), float(y))
-
-    def _drop_off_yaw(self, plan: Any) -> float | None:
-        """The robot's heading [rad] after unloading, when the removal was planned (a
-        differential drive that pulled backwards first turns to face the way on)."""
-        if self.rest_from != "pull_end" or plan is None or isinstance(plan, str):
-            return None
-        return float(plan.pull.robot_poses[-1][2])
-
-    def _rest_time(self, ctx: StrategyContext, plan: Any) -> Callable[[GridPath], float] | None:
-        """The platform's time along the rest of the way, from the drop-off's heading."""
-        if ctx.traverse_s is None:
-            return None
-        yaw = self._drop_off_yaw(plan)
-        return lambda path: ctx.time_along_s(path, yaw)
+        x, y, yaw = plan.pull.robot_poses[-1][:3]
+        return (float(x), float(y), float(yaw))
 
     def _rest_cost(
         self,
@@ -368,15 +362,12 @@ class OursStrategy:
         ctx: StrategyContext,
         each_s: float,
         parts: dict[str, float],
-        plan: Any = None,
+        time_s: Callable[[GridPath | None], float],
     ) -> Callable[[Belief, GridPath, tuple[float, float]], float] | None:
-        """The rest after the removal, timed with the boxes in view on it counted."""
+        """The rest after the removal, timed by ``time_s`` with the boxes in view on it
+        counted."""
         if not self.boxes_in_view:
             return None
-        yaw = self._drop_off_yaw(plan)
-
-        def time_s(path: GridPath | None) -> float:
-            return ctx.time_along_s(path, yaw)
 
         def rest_s(trial: Belief, path: GridPath, drop: tuple[float, float]) -> float:
             cost = path_with_boxes_s(

@@ -191,10 +191,12 @@ def run(params: Params, root: Path) -> dict[str, Any]:
         figures.append("estimates.png")
         lines += ["![predicted vs realised time to goal](estimates.png)", ""]
 
-    rest = rest_path_markdown(rest_path_rows(episodes))
+    # Does a removal keep the way open, and was the rest of the way what `ours` expected?
+    rest = rest_path_markdown(
+        rest_path_rows(episodes), "Tables II-III: the rest of the way after each removal"
+    )
     if rest:
-        # Does a removal keep the way open, and was the rest of the way what `ours` expected?
-        lines += [rest.strip().replace("## The rest", "## Tables II-III: the rest", 1), ""]
+        lines += [rest.strip(), ""]
 
     f_rows = episodes[(episodes["scene"] == "f") & (episodes["tier"] == "simple")]
     if len(f_rows):

@@ -137,15 +137,18 @@ def _pct(value: float) -> str:
     return "no path" if math.isinf(value) else f"{100.0 * value:+.1f} %"
 
 
-def rest_path_markdown(rows: pd.DataFrame) -> str:
-    """The summary as a markdown section (empty when no removal recorded its rest)."""
+def rest_path_markdown(
+    rows: pd.DataFrame, title: str = "The rest of the way after each removal"
+) -> str:
+    """The summary as a markdown section headed ``title`` (empty when no removal recorded
+    its rest)."""
     if rows.empty:
         return ""
     summary = rest_path_summary(rows)
     limit = f"{100.0 * GROWTH_LIMIT:.0f} %"
     lines = [
         "",
-        "## The rest of the way after each removal",
+        f"## {title}",
         "",
         "Planned from where the robot stands after each successful removal, with the box "
         "where it lies, against the same plan with the box exactly at its stock pose and "
