@@ -1,6 +1,11 @@
 """A removed box that physics leaves in the doorway it was pulled out of is decided about
 again (simple tier too): the robot removes it a second time and reaches the goal, where it
-used to stop with ``no_path_after_removal``."""
+used to stop with ``no_path_after_removal``.
+
+With the pull's carrot at 0.3 m the follower cut the corners of the pull's staircase path
+and caught the box on the jamb; the shipped 0.1 m tracks them. The recovery tests keep the
+long carrot to make the re-block happen; the others check the shipped follower does not
+re-block at all."""
 
 from __future__ import annotations
 
@@ -9,20 +14,22 @@ from pathlib import Path
 import pytest
 
 from namo_cli.episode import IN_THE_WAY_M, run_episode
-from namo_cli.params import Params
+from namo_cli.params import Params, with_overrides
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.stock import make_proposer
 from namo_cli.strategies import RemovalStrategy
 
 PARAMS = Params()
+#: The follower before the fix: a 0.3 m carrot, no slowing into corners (it cuts them).
+CUTTING = with_overrides(PARAMS, ["sim.pull_lookahead_m=0.3", "sim.pull_corner_deviation_m=100"])
 
 
 #: Development layouts of the doorways family (seed 9, not the benchmark set's seed 0)
 #: where the first pull leaves the box caught on the jamb.
 @pytest.mark.parametrize("layout", ["doorways_s9_015", "doorways_s9_026"])
 def test_a_box_left_in_the_doorway_is_removed_again(layout: str) -> None:
-    proposer = make_proposer(PARAMS, Path("unused"))
-    rec = run_episode(resolve_scene(layout), RemovalStrategy(), 0, PARAMS, proposer)
+    proposer = make_proposer(CUTTING, Path("unused"))
+    rec = run_episode(resolve_scene(layout), RemovalStrategy(), 0, CUTTING, proposer)
     assert rec.success, (rec.failure_reason, rec.failure_detail)
     first, second = rec.decisions
     assert first["box"] == second["box"] == "box1"
@@ -34,8 +41,8 @@ def test_a_box_left_in_the_doorway_is_removed_again(layout: str) -> None:
 def test_the_record_shows_the_way_reblocked_then_open(layout: str) -> None:
     """The removal record measures it: the first pull leaves no way, or a much longer
     one, than the stock pose would; the second leaves the way the stock pose promised."""
-    proposer = make_proposer(PARAMS, Path("unused"))
-    rec = run_episode(resolve_scene(layout), RemovalStrategy(), 0, PARAMS, proposer)
+    proposer = make_proposer(CUTTING, Path("unused"))
+    rec = run_episode(resolve_scene(layout), RemovalStrategy(), 0, CUTTING, proposer)
     first, second = rec.removals
     assert first["rest_redecided"] and not second["rest_redecided"]
     assert first["rest_path_m"] is None or (
@@ -44,10 +51,23 @@ def test_the_record_shows_the_way_reblocked_then_open(layout: str) -> None:
     assert second["rest_path_m"] <= 1.1 * second["rest_path_at_stock_m"]
 
 
+@pytest.mark.parametrize("layout", ["doorways_s9_015", "doorways_s9_026"])
+def test_the_shipped_pull_leaves_the_doorway_open(layout: str) -> None:
+    """The same layouts with the shipped follower: one removal, the box at its stock
+    pose, the rest of the way as the stock pose promised."""
+    proposer = make_proposer(PARAMS, Path("unused"))
+    rec = run_episode(resolve_scene(layout), RemovalStrategy(), 0, PARAMS, proposer)
+    assert rec.success, (rec.failure_reason, rec.failure_detail)
+    (removal,) = rec.removals
+    assert not removal["rest_redecided"]
+    assert removal["stock_error_m"] < 0.05
+    assert removal["rest_path_m"] <= 1.1 * removal["rest_path_at_stock_m"]
+
+
 def test_doorway_layouts_keep_the_way_open() -> None:
     """Over development layouts of the doorways family: no episode ends with
-    ``no_path_after_removal``, and every removal that was not decided again leaves a rest
-    of the way within 10 % of the one with the box at its stock pose."""
+    ``no_path_after_removal``, no removal leaves the box in the way, and every removal
+    leaves a rest of the way within 10 % of the one with the box at its stock pose."""
     proposer = make_proposer(PARAMS, Path("unused"))
     for k in range(0, 40, 5):
         rec = run_episode(
@@ -55,5 +75,5 @@ def test_doorway_layouts_keep_the_way_open() -> None:
         )
         assert rec.failure_reason != "no_path_after_removal", k
         for removal in rec.removals:
-            if removal["success"] and not removal["rest_redecided"]:
-                assert removal["rest_path_m"] <= 1.1 * removal["rest_path_at_stock_m"], k
+            assert removal["success"] and not removal["rest_redecided"], k
+            assert removal["rest_path_m"] <= 1.1 * removal["rest_path_at_stock_m"], k
