@@ -37,8 +37,7 @@ sim:                          # pybullet, DIRECT, fixed step
   follower_ki: 0.0
   follower_kd: 0.1
   lookahead_m: 0.3
-  pull_lookahead_m: 0.05      # a pull tracks its corners (see params.py)
-  pull_corner_deviation_m: 0.01 # a pull slows into its corners (see params.py)
+  pull_lookahead_m: 0.1       # a pull tracks its corners (see sim/pose_follower.py)
   episode_budget_s: 300.0
 
 stock:                        # stock-region proposal (III-B)

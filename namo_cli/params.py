@@ -120,17 +120,9 @@ class SimParams:
     follower_kd: float = _p(0.1, "PID derivative gain [-]", ge=0)
     lookahead_m: float = _p(0.3, "carrot distance along the path [m]", gt=0)
     pull_lookahead_m: float = _p(
-        0.05,
-        "carrot distance along a pull's pose path (box travel) [m]; a long carrot cuts the "
-        "corners of a pull and catches the box on a doorway's jamb (0.3: 7 of 55 pulls on "
-        "doorways_s9_000-049 ended >0.1 m off the stock pose, 5 of them re-blocking the "
-        "door; 0.05 with the corner slow-down: 1 of 51, a flush pull)",
-        gt=0,
-    )
-    pull_corner_deviation_m: float = _p(
-        0.01,
-        "a pull slows into a turn of its path so that the base's overshoot stays within "
-        "this [m] (the planner keeps 0.03 m; at cruise speed a right angle overshoots 8 cm)",
+        0.1,
+        "carrot distance along a pull's pose path (box travel) [m]; 0.3 cut the pull's "
+        "corners and caught boxes on doorway jambs (see sim/pose_follower.py)",
         gt=0,
     )
     episode_budget_s: float = _p(300.0, "simulated time after which an episode fails [s]", gt=0)

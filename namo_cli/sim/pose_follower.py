@@ -7,14 +7,12 @@ metre along the polyline is one metre of box travel, turning included. A carrot 
 ahead on that polyline; the base is commanded toward it at the cruise speed, with a
 proportional correction, and brakes into the last pose within its acceleration limit.
 
-The base cannot turn its velocity at once (``robot.accel_mps2``), so at cruise speed it
-overshoots a right-angle corner by about 8 cm, and a long carrot cuts one: either can
-catch a box on the jamb of the doorway it is pulled out of, where the pull planner kept 3
-cm. The follower therefore slows into corners (:func:`corner_speed_profile`): the speed at
-a turn of the path is the one at which the base's overshoot stays within
-``sim.pull_corner_deviation_m``, reached by braking within the acceleration limit. A turn
-is measured over ``CORNER_WINDOW_M`` each side, so the lattice's 45-degree zigzag along a
-straight diagonal pull is not taken for a corner.
+The carrot is short (``sim.pull_lookahead_m``, 0.1 m): a pull leaves a doorway with the
+few cm of clearance its planner kept, and a 0.3 m carrot cut the corner of the pull's
+staircase by 3-9 cm and caught the box on the jamb (7 of 55 pulls on the development
+layouts doorways_s9_000-049 ended more than 0.1 m off their stock pose, 5 re-blocking the
+door; with 0.1 m, none). The price is the outward overshoot of a right-angle corner at
+cruise speed (about 8 cm), which keeps clear of the jamb the corner turns round.
 """
 
 from __future__ import annotations
@@ -32,56 +30,6 @@ from namo_cli.sim.world import World
 _KP = 2.0
 """Proportional gain pulling the base onto the carrot [1/s]."""
 _YAW_TOLERANCE_RAD = 0.05
-CORNER_WINDOW_M = 0.1
-"""A turn of the path is measured between the directions this far back and ahead [m]."""
-_PROFILE_STEP_M = 0.0125
-
-
-def corner_speed_profile(
-    pts: np.ndarray, cruise_mps: float, brake_mps2: float, deviation_m: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """The fastest speed along a path at which the base still follows its turns.
-
-    At a turn by ``theta`` taken at speed ``v``, a base whose velocity vector changes by
-    at most ``a`` per second drifts off the path by at most ``v**2 (1 - cos theta) / (2 a)``
-    (the overshoot of braking the velocity component the turn removes); the speed at the
-    turn is capped so that this stays within ``deviation_m``, and every point before it
-    is capped so that the base can brake to it.
-
-    Args:
-        pts: ``(N, D)`` path points (the follower's ``(x, y, L yaw)``) [m].
-        cruise_mps: Cruise speed [m/s].
-        brake_mps2: Braking deceleration [m/s^2].
-        deviation_m: Largest drift off the path allowed at a turn [m].
-
-    Returns:
-        ``(s, v)``: ``(M,)`` arc lengths [m] and ``(M,)`` speed caps [m/s] at them.
-    """
-    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    total = float(cum[-1])
-    s = np.arange(0.0, total + _PROFILE_STEP_M, _PROFILE_STEP_M)
-    s[-1] = min(s[-1], total)
-    dims = [np.interp(s, cum, pts[:, d]) for d in range(pts.shape[1])]
-    at = np.column_stack(dims)
-    back = np.column_stack(
-        [np.interp(s - CORNER_WINDOW_M, cum, pts[:, d]) for d in range(pts.shape[1])]
-    )
-    fwd = np.column_stack(
-        [np.interp(s + CORNER_WINDOW_M, cum, pts[:, d]) for d in range(pts.shape[1])]
-    )
-    u, w = at - back, fwd - at
-    nu, nw = np.linalg.norm(u, axis=1), np.linalg.norm(w, axis=1)
-    ok = (nu > 1e-9) & (nw > 1e-9)
-    cos = np.ones_like(s)
-    cos[ok] = np.clip((u[ok] * w[ok]).sum(axis=1) / (nu[ok] * nw[ok]), -1.0, 1.0)
-    with np.errstate(divide="ignore"):
-        v = np.sqrt(2.0 * brake_mps2 * deviation_m / np.maximum(1.0 - cos, 1e-12))
-    v = np.minimum(v, cruise_mps)
-    # Backward pass: every point can brake to the caps ahead of it.
-    for k in range(len(s) - 2, -1, -1):
-        v[k] = min(v[k], math.sqrt(v[k + 1] ** 2 + 2.0 * brake_mps2 * (s[k + 1] - s[k])))
-    return s, v
 
 
 def _unwrap(poses: np.ndarray) -> np.ndarray:
@@ -111,7 +59,7 @@ def follow_pose_path(
         poses: The pose path; the first pose is where the robot is.
         lever_m: Robot-centre-to-box-centre distance [m], which weighs the yaw.
         robot_params: Cruise speed, acceleration and yaw-rate limits.
-        sim_params: The pull's lookahead.
+        sim_params: The pull's lookahead (``pull_lookahead_m``).
         budget_s: Simulated time allowed [s].
         tolerance_m: End within this distance of the last pose [m]: tighter than path
             following's goal tolerance, since it sets where the box is put down.
@@ -130,9 +78,6 @@ def follow_pose_path(
     cruise = robot_params.speed_mps
     brake = 0.8 * robot_params.accel_mps2
     look = sim_params.pull_lookahead_m
-    profile_s, profile_v = corner_speed_profile(
-        pts, cruise, brake, sim_params.pull_corner_deviation_m
-    )
     tol = tolerance_m
     t0 = world.time_s
     held0 = world.held_s  # time held back for people is waiting, not being stuck
@@ -176,11 +121,7 @@ def follow_pose_path(
         carrot = point_at(s_along + look)
         error = carrot - here
         dist = float(np.linalg.norm(error))
-        speed = min(
-            cruise,
-            math.sqrt(2.0 * brake * max(left, 0.0)) + 0.02,
-            float(np.interp(s_along, profile_s, profile_v)) + 0.02,
-        )
+        speed = min(cruise, math.sqrt(2.0 * brake * max(left, 0.0)) + 0.02)
         vel = error / dist * speed if dist > 1e-9 else np.zeros(3)
         vel += _KP * (point_at(s_along) - here) * 0.5
         vx, vy = float(vel[0]), float(vel[1])
