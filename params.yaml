@@ -51,6 +51,7 @@ stock:                        # stock-region proposal (III-B)
   sampling_n: 50
   rl_config: improved         # the trained configuration `rl` loads: paper | improved
   min_start_goal_m: 2.5       # situations drawn anywhere on a map: start-goal distance
+  in_view_test: pulled_open   # a pose in view: the way stays open from where the pull ends
   known_space: true           # no visible stock pose: propose in known free space out of view
   unseen_occupied_p: 0.2      # P(unseen movable) on a wholly unseen stock envelope
   unseen_revisit_s: 10.0      # time lost when it is occupied [s]; penalty = p x unseen share x this

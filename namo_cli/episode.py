@@ -167,6 +167,10 @@ class EpisodeRunner:
         self.social_cost = social_cost
         self._last_scan: LidarScan | None = None
         self._blocking: str | None = None
+        # The removal plans made while deciding (by box and stock centre): nothing moves
+        # between a decision and its removal, so the removal executes the one its
+        # acceptance test planned.
+        self._decision_plans: dict[tuple[str, float, float], Any] = {}
         self._sample(self.world)
         with self.s.clock.measure("global_path"):
             self.s.path = self.s.belief.plan(platform.localise(start), goal)
@@ -201,6 +205,7 @@ class EpisodeRunner:
         own, clock, platform = self.s.belief, self.s.clock, self.platform
 
         plans: dict[tuple[str, float, float], Any] = {}
+        self._decision_plans = plans
 
         def plan_removal(box: KnownBox, stock_xy: tuple[float, float]) -> Any:
             # On the robot's own map, as the removal will be executed (see _remove); once
@@ -233,6 +238,7 @@ class EpisodeRunner:
             excluded_stock={n: tuple(xy) for n, xy in self.s.excluded_stock.items()},
             scan=self._last_scan,
             people_delay_s=self._people_delay(),
+            pulled_open=p.stock.in_view_test == "pulled_open",
         )
 
     def _people_delay(self) -> Any:
@@ -411,8 +417,10 @@ class EpisodeRunner:
         box = s.belief.boxes[name]
         stock_xy = (decision.stock.x_m, decision.stock.y_m)
         # The plan made while deciding (nothing has moved since), or a new one.
-        planned = decision.plan or platform.plan_removal(
-            s.belief, box, stock_xy, s.clock, self.goal
+        planned = (
+            decision.plan
+            or self._decision_plans.get((name, float(stock_xy[0]), float(stock_xy[1])))
+            or platform.plan_removal(s.belief, box, stock_xy, s.clock, self.goal)
         )
         unseen = decision.stock.unseen is not None
         if isinstance(planned, str):

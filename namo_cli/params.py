@@ -154,6 +154,13 @@ class StockParams:
     min_start_goal_m: float = _p(
         2.5, "situations drawn anywhere on a map: start and goal at least this far apart [m]", ge=0
     )
+    in_view_test: Literal["way_open", "pulled_open"] = _p(
+        "pulled_open",
+        "test of a stock pose in view: way_open (the way to the goal stays open from the "
+        "translated drop-off) or pulled_open (the removal can be planned and the way stays "
+        "open from where its pull really ends, also with the box 3 cm off; the out-of-view "
+        "search always uses it)",
+    )
     known_space: bool = _p(
         True,
         "when no visible stock pose keeps the way open, propose one in known free space out "

@@ -49,6 +49,7 @@ from namo_cli.stock.known_space import (
     unseen_parts,
 )
 from namo_cli.stock.proposers import StockProposal, StockProposer
+from namo_cli.stock.pulled_open import PulledOpen
 from namo_cli.stock.situation import StockSituation
 from namo_cli.stock.way_open import WayOpenTest
 from namo_cli.timing import PlanningClock
@@ -85,6 +86,10 @@ class StrategyContext:
         people_delay_s: Expected delay [s] of driving a distance [m] among the people
             seen so far (:func:`namo_cli.people.density.expected_delay_s`); None when no
             one walks.
+        pulled_open: A stock pose in view is accepted only if its removal can be planned
+            and the way stays open from where the pull ends
+            (:class:`~namo_cli.stock.pulled_open.PulledOpen`; needs ``plan_removal``);
+            False: the way-open test from the translated drop-off only.
     """
 
     belief: Belief
@@ -100,6 +105,7 @@ class StrategyContext:
     excluded_stock: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
     scan: Scan | None = None
     people_delay_s: Callable[[float], float] | None = None
+    pulled_open: bool = False
 
     def time_along_s(self, path: GridPath | None, yaw_rad: float | None = None) -> float:
         """Time to follow ``path`` [s] from heading ``yaw_rad`` (the robot's own when
@@ -140,23 +146,32 @@ def way_open_test(detection: Detection, ctx: StrategyContext) -> WayOpenTest:
 
 def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal | None:
     """The configured proposer's stock pose for the detected box (timed): the best one that
-    keeps the way open (:func:`way_open_test`).
+    keeps the way open (:func:`way_open_test`), and with ``ctx.pulled_open`` whose removal
+    can be planned and leaves the way open from where its pull ends.
 
     When it finds none and ``ctx.known_space`` is set, the best such pose in known free
     space out of view, marked ``unseen`` (:mod:`namo_cli.stock.known_space`). Poses
     revisited away (``ctx.excluded_stock``) are refused by both searches.
     """
     clock = ctx.clock
-    nested_s = 0.0
     with clock.measure("stock_proposal"):
+        # The removal plans the tests make are charged once (task_plan, motion_plan), not
+        # again as stock proposal.
+        others_s = clock.total_s - clock.components["stock_proposal"]
         situation = stock_situation(detection, ctx)
         accept = way_open_test(detection, ctx)
         excluded = ctx.excluded_stock.get(detection.box.name, ())
         if excluded:
             accept = excluding(accept, excluded, exclusion_radius_m(detection.box.size_m))
-        stock = ctx.proposer.propose(situation, accept)
+        in_view = accept
+        if ctx.pulled_open and ctx.plan_removal is not None:
+            # The drop-off the way-open test assumes is 0.15-0.67 m from where the pull
+            # really ends; a robot left in a pocket the box plugs needs the real end.
+            in_view = PulledOpen(
+                accept, ctx.plan_removal, ctx.belief, detection.box, detection.goal_xy_m
+            )
+        stock = ctx.proposer.propose(situation, in_view)
         if stock is None and ctx.known_space is not None:
-            others_s = clock.total_s - clock.components["stock_proposal"]
             stock = ctx.known_space.propose(
                 situation,
                 ctx.belief,
@@ -167,8 +182,7 @@ def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal |
                 excluded,
                 ctx.scan,
             )
-            # The removal plans it makes are charged (task_plan, motion_plan) once.
-            nested_s = clock.total_s - clock.components["stock_proposal"] - others_s
+        nested_s = clock.total_s - clock.components["stock_proposal"] - others_s
     if nested_s:
         clock.components["stock_proposal"] -= nested_s
     return stock

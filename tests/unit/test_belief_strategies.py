@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -136,3 +137,40 @@ def test_search_is_the_closest_valid_pose_and_sampling_no_closer() -> None:
     sampled = SamplingProposer(n_samples=200, window_px=60, seed=1).propose(situation)
     assert sampled is not None and sampled.move_m >= best.move_m - 1e-9
     assert situation.is_valid(belief.spec.world_to_cell(sampled.x_m, sampled.y_m))
+
+
+def _ending_at(end: tuple[float, float], calls: list[tuple[float, float]]):
+    """A removal planner whose every pull ends at ``end`` (it records the poses asked)."""
+    from types import SimpleNamespace
+
+    def plan_removal(box: KnownBox, xy: tuple[float, float]) -> object:
+        calls.append(xy)
+        return SimpleNamespace(pull=SimpleNamespace(robot_poses=np.array([[*end, 0.0]])))
+
+    return plan_removal
+
+
+def test_in_view_a_pose_whose_pull_ends_cut_off_is_refused() -> None:
+    """With ``pulled_open`` a pose in view is tested from where its pull really ends: a
+    pull that leaves the robot in the alcove behind the box it put down is refused, one
+    that ends in the corridor is not, and without ``pulled_open`` the removal is never
+    planned while proposing."""
+    belief = corridor(closed_loop=False)
+    det = detection(belief, BOX)
+    calls: list[tuple[float, float]] = []
+    open_end = replace(context(belief), plan_removal=_ending_at((2.0, 1.7), calls))
+    open_end.pulled_open = True
+    stock = RemovalStrategy().decide(det, open_end).stock
+    assert stock is not None and calls == [(stock.x_m, stock.y_m)]
+    calls.clear()
+    pocket = replace(context(belief), plan_removal=_ending_at((3.0, 0.45), calls))
+    pocket.pulled_open = True
+    refused = RemovalStrategy().decide(det, pocket)
+    assert calls and (stock.x_m, stock.y_m) in calls
+    assert refused.stock is None or (refused.stock.x_m, refused.stock.y_m) != (
+        stock.x_m,
+        stock.y_m,
+    )
+    calls.clear()
+    plain = replace(context(belief), plan_removal=_ending_at((3.0, 0.45), calls))
+    assert RemovalStrategy().decide(det, plain).stock == stock and not calls
