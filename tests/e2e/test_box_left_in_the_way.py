@@ -4,7 +4,8 @@ used to stop with ``no_path_after_removal``.
 
 With the pull's carrot at 0.3 m the follower cut the corners of the pull's staircase path
 and caught the box on the jamb; the shipped 0.1 m keeps inside the planner's clearance.
-The recovery tests keep the long carrot to make the re-block happen; the others check the
+The recovery tests keep the long carrot (and the old in-view stock test, which alone
+avoids one of the two re-blocks) to make the re-block happen; the others check the
 shipped follower does not re-block at all."""
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ from namo_cli.stock import make_proposer
 from namo_cli.strategies import RemovalStrategy
 
 PARAMS = Params()
-#: The follower before the fix: a 0.3 m carrot cuts the pull's corners.
-CUTTING = with_overrides(PARAMS, ["sim.pull_lookahead_m=0.3"])
+#: Before the fixes: a 0.3 m carrot cuts the pull's corners, and a pose in view is tested
+#: from the translated drop-off only.
+CUTTING = with_overrides(PARAMS, ["sim.pull_lookahead_m=0.3", "stock.in_view_test=way_open"])
 
 
 #: Development layouts of the doorways family (seed 9, not the benchmark set's seed 0)
