@@ -25,6 +25,12 @@ XY = tuple[float, float]
 #: development layouts corridor_alcove_s9_000-059 (53 removals), median 1.9 cm, 90 %
 #: 2.2 cm, at most 3.0 cm; a pose out of view keeps the way open with the box this far off.
 PUT_DOWN_SLACK_M = 0.03
+#: A box put down off its pose may leave the way open only the long way round: the rest
+#: of the way with it a few cm off, or with one grid cell more clearance from it, may be
+#: at most this much longer than with it exactly at the pose (the issue's 10 %).
+#: Measured on borderline layouts: a box 0.3 mm off and turned 0.01 rad left only a path
+#: four times as long, which a test of existence alone accepted.
+REST_GROWTH_MAX = 1.1
 
 
 def exclusion_radius_m(box_size_m: tuple[float, float]) -> float:
@@ -62,9 +68,10 @@ def excluding(accept: Acceptance, excluded: Sequence[XY], radius_m: float) -> Ac
 @dataclass(eq=False)
 class PulledOpen:
     """``accept(xy)``, the removal there can be planned, and with the box put down at
-    ``xy``, or :data:`PUT_DOWN_SLACK_M` off it along either axis, the planner still finds
-    a path to the goal from where the pull really ends (one removal plan per pose that
-    passes ``accept``).
+    ``xy``, or :data:`PUT_DOWN_SLACK_M` off it along either axis, or with one grid cell
+    more clearance from it, the planner still finds a path to the goal from where the
+    pull really ends, at most :data:`REST_GROWTH_MAX` times as long as with the box at
+    ``xy`` (one removal plan per pose that passes ``accept``).
 
     Attributes:
         accept: The way-open test (with exclusions).
@@ -89,6 +96,13 @@ class PulledOpen:
     def __post_init__(self) -> None:
         self._end: XY = (0.0, 0.0)
         self._from_end = WayOpenTest(self.belief, self.box, self.goal_xy_m, lambda xy: self._end)
+        self._wider = WayOpenTest(
+            self.belief,
+            self.box,
+            self.goal_xy_m,
+            lambda xy: self._end,
+            slack_m=self.belief.spec.resolution_m,
+        )
 
     def __call__(self, xy: XY) -> bool:
         if not self.accept(xy):
@@ -100,9 +114,16 @@ class PulledOpen:
             return False
         end = plan.pull.robot_poses[-1]
         self._end = (float(end[0]), float(end[1]))
-        # The box ends where physics leaves it, a few cm off: the way must stay open then.
+        # The box ends where physics leaves it, a few cm off: the way must stay open then,
+        # and not only the long way round.
+        nominal = self._from_end.plan(xy)
+        if nominal is None:
+            return False
+        longest = REST_GROWTH_MAX * nominal.length_m + 1e-9
         d = PUT_DOWN_SLACK_M
-        return all(
-            self._from_end.plan((xy[0] + dx, xy[1] + dy)) is not None
-            for dx, dy in ((0.0, 0.0), (d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d))
-        )
+        for dx, dy in ((d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)):
+            path = self._from_end.plan((xy[0] + dx, xy[1] + dy))
+            if path is None or path.length_m > longest:
+                return False
+        wider = self._wider.plan(xy)
+        return wider is not None and wider.length_m <= longest
