@@ -24,6 +24,7 @@ from namo_cli.stock.known_space import (
     unmapped_space,
 )
 from namo_cli.stock.proposers import SearchProposer
+from namo_cli.stock.way_open import WayOpenTest
 from namo_cli.strategies import (
     Detection,
     OursStrategy,
@@ -279,3 +280,35 @@ def test_the_penalty_is_probability_times_share_times_revisit_cost() -> None:
     search = known(occupied_p=0.5, revisit_s=8.0)
     assert math.isclose(search.penalty_s(0.25), 1.0)
     assert replace(search, occupied_p=0.0).penalty_s(1.0) == 0.0
+
+
+def test_pulled_open_refuses_a_pose_that_leaves_only_the_long_way_when_a_little_off() -> None:
+    """A 0.9 m corridor with a loop round the top: a box against the lower wall leaves a
+    gap just wide enough for the planner. The way exists with the box a few cm off, but
+    with one cell more clearance from it only round the loop (3x longer), so the pose is
+    refused; a lower box, which leaves room to spare, is accepted."""
+    res = 0.025
+    spec = GridSpec.covering(6.0, 3.8, res)
+    occ = np.ones(spec.shape, dtype=bool)
+    occ &= ~rasterize_aabb(spec, 0.0, 1.0, 6.0, 1.9)  # the corridor
+    occ &= ~rasterize_aabb(spec, 0.0, 2.6, 6.0, 3.5)  # the loop's top corridor
+    occ &= ~rasterize_aabb(spec, 0.0, 1.9, 0.9, 2.6)  # joined at the west end
+    occ &= ~rasterize_aabb(spec, 5.1, 1.9, 6.0, 2.6)  # and at the east end
+    belief = Belief(spec, occ, 0.25)
+    clearance = belief.robot_radius_m + belief.margin_m
+    end, goal = (2.0, 1.45), (5.6, 1.45)
+    plan = SimpleNamespace(pull=SimpleNamespace(robot_poses=np.array([[*end, 0.0]])))
+
+    def test_with_box_height(h: float) -> tuple[bool, float | None]:
+        box = KnownBox("box1", (3.5, 1.0 + h / 2, 0.0), (0.4, h))
+        belief.boxes = {box.name: box}
+        accept = PulledOpen(lambda xy: True, lambda b, xy: plan, belief, box, goal)
+        wider = WayOpenTest(belief, box, goal, lambda xy: end, slack_m=res).plan(box.pose[:2])
+        return accept(box.pose[:2]), None if wider is None else wider.length_m
+
+    # The gap above the box: 2 x clearance + 1 cm; one cell more clearance closes it.
+    tight, wider_m = test_with_box_height(0.9 - 2 * clearance - 0.01)
+    assert wider_m is not None and wider_m > 2.0 * (goal[0] - end[0])  # round the loop
+    assert not tight
+    roomy, _ = test_with_box_height(0.2)
+    assert roomy
