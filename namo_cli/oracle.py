@@ -100,7 +100,8 @@ class OracleStrategy:
                     failure=Failure.NO_DETOUR_NO_STOCK,
                 ),
             )
-            return runner.record
+            # A dead end may take back earlier bypasses; the episode then goes on.
+            return self.play(runner, depth)
         index = len(runner.record.decisions)
 
         def branch(option: Decision) -> Callable[[], EpisodeRecord]:

@@ -3,14 +3,16 @@
 A corridor with box 1 in it (an alcove beside it) and a loop over the top, closed by box 2
 with no room to put it: detour-first goes round box 1 by the loop, meets box 2 with
 neither a detour nor a stock pose, and used to fail there. It now takes back the bypass
-of box 1, returns, and removes box 1 into the alcove.
+of box 1, returns, and removes box 1 into the alcove. The oracle, which drives the
+episode itself, plays on after a dead end in the same way.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from namo_cli.episode import run_episode
+from namo_cli.episode import EpisodeRecord, EpisodeRunner, run_episode
+from namo_cli.oracle import OracleStrategy
 from namo_cli.params import Params
 from namo_cli.scenes.raster import validate_scene
 from namo_cli.scenes.scene import MovableBox, Rect, Scene
@@ -51,3 +53,23 @@ def test_a_dead_end_takes_back_the_bypass_and_the_robot_removes_the_first_box() 
     # Removal would have gone straight for box 1: the detour into the dead end costs time.
     direct = run_episode(DEAD_END, RemovalStrategy(), 0, PARAMS, proposer)
     assert direct.success and direct.execution_s < rec.execution_s
+
+
+class _BypassThenOracle:
+    """Bypasses the first box as detour-first does, then lets the oracle play the rest."""
+
+    name = "oracle"
+
+    def play(self, runner: EpisodeRunner) -> EpisodeRecord:
+        detection = runner.advance()
+        assert detection is not None
+        runner.apply(detection, DetourFirstStrategy().decide(detection, runner.context))
+        return OracleStrategy().play(runner)
+
+
+def test_the_oracle_plays_on_after_a_dead_end() -> None:
+    proposer = make_proposer(PARAMS, Path("unused"))
+    rec = run_episode(DEAD_END, _BypassThenOracle(), 0, PARAMS, proposer)
+    assert rec.success, (rec.failure_reason, rec.failure_detail)
+    steps = [(d["box"], d["action"]) for d in rec.decisions]
+    assert steps == [("box1", "bypass"), ("box2", "fail"), ("box1", "remove")]
