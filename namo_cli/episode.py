@@ -738,6 +738,7 @@ def run_episode(
 
     Raises:
         NamoInputError: Unknown tier.
+        RuntimeError: A strategy's ``play`` returned before the episode ended.
     """
     spec = tier_spec(tier)
     params = spec.effective_params(params)
@@ -757,7 +758,12 @@ def run_episode(
             scene, strategy.name, seed, platform, proposer, grid, social_cost, start, goal, tier
         )
         play = getattr(strategy, "play", None)
-        return play(runner) if play is not None else runner.run(strategy)
+        record = play(runner) if play is not None else runner.run(strategy)
+    if not (record.success or record.failure_reason):
+        # A strategy that drives the runner itself (play) must play to the end; an
+        # unfinished record would count as a failure with no reason.
+        raise RuntimeError(f"strategy {strategy.name!r} returned before its episode ended")
+    return record
 
 
 def warm_up(params: Params, *, removal: bool = True) -> None:

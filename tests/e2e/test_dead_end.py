@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from namo_cli.episode import EpisodeRecord, EpisodeRunner, run_episode
 from namo_cli.oracle import OracleStrategy
 from namo_cli.params import Params
@@ -73,3 +75,19 @@ def test_the_oracle_plays_on_after_a_dead_end() -> None:
     assert rec.success, (rec.failure_reason, rec.failure_detail)
     steps = [(d["box"], d["action"]) for d in rec.decisions]
     assert steps == [("box1", "bypass"), ("box2", "fail"), ("box1", "remove")]
+
+
+class _StopsAtTheFirstBox:
+    """Drives the runner itself and returns at the first detection: a broken plug-in."""
+
+    name = "stops_early"
+
+    def play(self, runner: EpisodeRunner) -> EpisodeRecord:
+        runner.advance()
+        return runner.record
+
+
+def test_a_strategy_that_stops_before_the_end_is_an_error_not_a_failure() -> None:
+    proposer = make_proposer(PARAMS, Path("unused"))
+    with pytest.raises(RuntimeError, match="stops_early"):
+        run_episode(DEAD_END, _StopsAtTheFirstBox(), 0, PARAMS, proposer)
