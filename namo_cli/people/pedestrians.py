@@ -232,11 +232,19 @@ class Pedestrians:
     def holding_robot(self) -> bool:
         return self.s.holding
 
-    def snapshot(self) -> _State:
-        return copy.deepcopy(self.s)
+    def snapshot(self) -> tuple[_State, tuple[Any, ...]]:
+        # What the last step saw (the guard reads it before the next step) and when the
+        # people's map is next checked belong to the state too: without them a restored
+        # branch re-routes no one until the time the discarded branch had reached.
+        seen = (self._moving.copy(), self._now_s, self._yaw, self._actual, self._next_map_check_s)
+        return copy.deepcopy(self.s), seen
 
-    def restore(self, state: _State) -> None:
+    def restore(self, snap: tuple[_State, tuple[Any, ...]]) -> None:
+        state, (moving, now_s, yaw, actual, next_check_s) = snap
         self.s = copy.deepcopy(state)
+        self._moving = moving.copy()
+        self._now_s, self._yaw, self._actual = now_s, yaw, actual
+        self._next_map_check_s = next_check_s
 
     # ------------------------------------------------------------------ the guard
 

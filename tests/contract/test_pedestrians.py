@@ -204,6 +204,36 @@ def test_the_differential_drive_creeps_up_to_the_creep_margin_and_no_closer(gap_
     assert people.guard(0.0, 0.5, 0.0) == (0.0, 0.5, 0.0)  # sideways: never cut
 
 
+def test_a_restored_world_re_routes_its_people_as_a_fresh_one_does() -> None:
+    """A branch that ran past several map checks, restored, then a box moved: the people
+    re-route at once, exactly as in a world that never ran the branch (the oracle's
+    branches with people depend on it)."""
+    box = MovableBox("box1", 8.5, 3.5, 0.4, 0.4)
+    scene = _room(4.0, boxes=(box,))
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+
+    def walk(detour_steps: int) -> np.ndarray:
+        crowd = Crowd.spawn(
+            grid.static, grid.spec, np.array([[2.0, 2.0], [9.0, 2.0]]), CrowdConfig(count=1),
+            np.random.default_rng(0), starts=np.array([[2.0, 2.0]]), first_goals=np.array([1]),
+        )  # fmt: skip
+        with World.from_scene(scene, P.robot, P.sim, start_pose=(0.5, 3.5, 0.0)) as world:
+            people = Pedestrians(
+                crowd, P.people, P.robot.radius_m, P.robot.accel_mps2,
+                {"box1": (0.4, 0.4)}, static=grid.static,
+            )  # fmt: skip
+            people.install(world)
+            snap = world.save_state()
+            world.step(detour_steps)
+            world.restore_state(snap)
+            world.place_box("box1", 5.0, 2.0, 0.0)  # into the person's way
+            world.step(240)
+            world.discard_state(snap)
+            return people.crowd.positions
+
+    assert np.array_equal(walk(600), walk(0))
+
+
 def test_people_re_route_when_a_box_closes_their_way() -> None:
     scene = _room(4.0)
     grid = rasterize_scene(scene, P.grid.resolution_m)
