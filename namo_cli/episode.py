@@ -210,7 +210,7 @@ class EpisodeRunner:
         def plan_removal(box: KnownBox, stock_xy: tuple[float, float]) -> Any:
             # On the robot's own map, as the removal will be executed (see _remove); once
             # per pose (the known-space search plans the pose it accepts, `ours` again).
-            key = (box.name, float(stock_xy[0]), float(stock_xy[1]))
+            key = _plan_key(box.name, stock_xy)
             if key not in plans:
                 plans[key] = platform.plan_removal(
                     own, own.boxes[box.name], stock_xy, clock, self.goal
@@ -419,7 +419,7 @@ class EpisodeRunner:
         # The plan made while deciding (nothing has moved since), or a new one.
         planned = (
             decision.plan
-            or self._decision_plans.get((name, float(stock_xy[0]), float(stock_xy[1])))
+            or self._decision_plans.get(_plan_key(name, stock_xy))
             or platform.plan_removal(s.belief, box, stock_xy, s.clock, self.goal)
         )
         unseen = decision.stock.unseen is not None
@@ -708,6 +708,11 @@ class EpisodeRunner:
 def _held_name(world: World) -> str | None:
     held = world.robot.holding if world.robot is not None else None
     return None if held is None else world.box_name(held)
+
+
+def _plan_key(box: str, stock_xy_m: tuple[float, float]) -> tuple[str, float, float]:
+    """The key of a removal plan made while deciding: the box and its stock centre."""
+    return (box, float(stock_xy_m[0]), float(stock_xy_m[1]))
 
 
 def run_episode(

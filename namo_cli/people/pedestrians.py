@@ -108,6 +108,14 @@ class _State:
     holding: bool = False
     held_since_s: float = math.nan  # when the robot's current wait began
     yields: int = 0  # waits that turned into backing away
+    # What the last step saw (the guard reads it before the next step) and when the
+    # people's map is next checked: without them a restored branch would re-route no one
+    # until the time the discarded branch had reached.
+    moving: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # robot + held box discs
+    now_s: float = 0.0
+    yaw: float = 0.0
+    actual: tuple[float, float] = (0.0, 0.0)  # the base's measured velocity [m/s]
+    next_map_check_s: float = 0.0
 
 
 class Pedestrians:
@@ -123,15 +131,10 @@ class Pedestrians:
         self.accel_mps2 = accel_mps2
         self.box_sizes = box_sizes
         self.s = _State(crowd)
-        self._moving = np.zeros((0, 3))  # robot + carried box discs at the last step
-        self._now_s = 0.0
-        self._yaw = 0.0
-        self._actual = (0.0, 0.0)  # the base's measured velocity at the last step [m/s]
         #: The base moves only along its heading (a differential drive): backing away is
         #: then along it too.
         self.along_heading = False
         self.creep_mps = 0.0  # the differential drive's creep (install)
-        self._next_map_check_s = 0.0
 
     def install(self, world: World) -> Pedestrians:
         """Make these people ``world``'s companion and guard its robot; returns self."""
@@ -174,10 +177,10 @@ class Pedestrians:
         robot = world.robot
         assert robot is not None
         dt = world.sim.time_step_s
-        self._now_s = world.time_s
-        self._yaw = robot.state()[2]
+        self.s.now_s = world.time_s
+        self.s.yaw = robot.state()[2]
         x, y, _, vx, vy, _ = robot.state()
-        self._actual = (vx, vy)
+        self.s.actual = (vx, vy)
         held = robot.holding
         moving = [np.array([[x, y, self.robot_radius_m]])]
         others = []
@@ -185,17 +188,17 @@ class Pedestrians:
             bx, by, byaw = world.box_pose(name)
             discs = box_discs((bx, by), self.box_sizes[name], byaw)
             (moving if body == held else others).append(discs)
-        self._moving = np.vstack(moving)
-        if world.time_s + 1e-9 >= self._next_map_check_s:
-            self._next_map_check_s = world.time_s + MAP_CHECK_PERIOD_S
+        self.s.moving = np.vstack(moving)
+        if world.time_s + 1e-9 >= self.s.next_map_check_s:
+            self.s.next_map_check_s = world.time_s + MAP_CHECK_PERIOD_S
             self._refresh_map(world, held)
-        extra = np.vstack([self._moving, *others])
+        extra = np.vstack([self.s.moving, *others])
         vel = np.zeros((len(extra), 2))
-        vel[: len(self._moving)] = (vx, vy)
+        vel[: len(self.s.moving)] = (vx, vy)
         crowd = self.s.crowd
         crowd.step(dt, extra, vel)
         if crowd.count:
-            gaps = surface_gaps(crowd.positions, crowd.radii, self._moving).min(axis=1)
+            gaps = surface_gaps(crowd.positions, crowd.radii, self.s.moving).min(axis=1)
             self.s.min_gap_m = min(self.s.min_gap_m, float(gaps.min()))
             now = set(np.flatnonzero(gaps < -CONTACT_TOLERANCE_M).tolist())
             self.s.contacts += len(now - self.s.touching)
@@ -232,19 +235,11 @@ class Pedestrians:
     def holding_robot(self) -> bool:
         return self.s.holding
 
-    def snapshot(self) -> tuple[_State, tuple[Any, ...]]:
-        # What the last step saw (the guard reads it before the next step) and when the
-        # people's map is next checked belong to the state too: without them a restored
-        # branch re-routes no one until the time the discarded branch had reached.
-        seen = (self._moving.copy(), self._now_s, self._yaw, self._actual, self._next_map_check_s)
-        return copy.deepcopy(self.s), seen
+    def snapshot(self) -> _State:
+        return copy.deepcopy(self.s)
 
-    def restore(self, snap: tuple[_State, tuple[Any, ...]]) -> None:
-        state, (moving, now_s, yaw, actual, next_check_s) = snap
+    def restore(self, state: _State) -> None:
         self.s = copy.deepcopy(state)
-        self._moving = moving.copy()
-        self._now_s, self._yaw, self._actual = now_s, yaw, actual
-        self._next_map_check_s = next_check_s
 
     # ------------------------------------------------------------------ the guard
 
@@ -257,7 +252,7 @@ class Pedestrians:
         """
         was_holding, self.s.holding = self.s.holding, False
         crowd = self.s.crowd
-        moving = self._moving
+        moving = self.s.moving
         if not crowd.count or not len(moving) or (vx, vy, wz) == (0.0, 0.0, 0.0):
             self.s.held_since_s = math.nan
             return vx, vy, wz
@@ -284,7 +279,7 @@ class Pedestrians:
             scale = min(scale, cap / float(speed[k]))
         # The base may not go where it is sent (sliding along a wall drops the blocked
         # component): what it does now is checked too, and cut in the same proportion.
-        ax, ay = self._actual
+        ax, ay = self.s.actual
         actual = math.hypot(ax, ay)
         if actual > 1e-3:
             scale = min(scale, cap_along(moving, ax / actual, ay / actual) / actual)
@@ -293,18 +288,18 @@ class Pedestrians:
             return vx, vy, wz
         self.s.holding = True
         if not was_holding or math.isnan(self.s.held_since_s):
-            self.s.held_since_s = self._now_s
+            self.s.held_since_s = self.s.now_s
         patience = self.params.yield_after_s
-        if len(moving) == 1 and self._now_s - self.s.held_since_s >= patience > 0:
+        if len(moving) == 1 and self.s.now_s - self.s.held_since_s >= patience > 0:
             # Waited long enough: someone cannot get past (a person caught between the
             # robot and a box in a corridor): back away from the nearest person.
             d = people - moving[0, :2]
             near = int(np.argmin(np.hypot(d[:, 0], d[:, 1])))
             away = -d[near] / max(float(np.hypot(*d[near])), 1e-9)
             if self.along_heading:
-                h = np.array([math.cos(self._yaw), math.sin(self._yaw)])
+                h = np.array([math.cos(self.s.yaw), math.sin(self.s.yaw)])
                 away = h * (1.0 if float(away @ h) >= 0.0 else -1.0)
-            if self._now_s - self.s.held_since_s < patience + 1e-9:
+            if self.s.now_s - self.s.held_since_s < patience + 1e-9:
                 self.s.yields += 1
             # Backing away is itself a motion: never into someone behind (in a crowded
             # junction there is; then the robot stands).

@@ -168,10 +168,10 @@ def _standing(starts: list[tuple[float, float]]) -> Pedestrians:
 
 def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
     people = _standing([(2.0, 2.0)])
-    people._moving = np.array([[1.4, 2.0, 0.25]])  # the robot, 0.1 m short of the person
+    people.s.moving = np.array([[1.4, 2.0, 0.25]])  # the robot, 0.1 m short of the person
     waited = [people.guard(0.5, 0.0, 0.0)]
     for t in np.arange(0.5, P.people.yield_after_s + 1.0, 0.5):
-        people._now_s = float(t)
+        people.s.now_s = float(t)
         waited.append(people.guard(0.5, 0.0, 0.0))
     assert waited[0] == (0.0, 0.0, 0.0)  # first it stops
     vx, vy, _ = waited[-1]
@@ -183,9 +183,9 @@ def test_a_robot_kept_waiting_backs_away_from_the_person() -> None:
 def test_backing_away_never_backs_into_someone_behind() -> None:
     people = _standing([(2.0, 2.0), (0.85, 2.0)])
     # The robot between them: 0.1 m short of the one ahead, 0.1 m from the one behind.
-    people._moving = np.array([[1.4, 2.0, 0.25]])
+    people.s.moving = np.array([[1.4, 2.0, 0.25]])
     for t in np.arange(0.0, P.people.yield_after_s + 1.0, 0.5):
-        people._now_s = float(t)
+        people.s.now_s = float(t)
         out = people.guard(0.5, 0.0, 0.0)
     assert out == (0.0, 0.0, 0.0)  # it would back away, but someone is behind: it stands
 
@@ -193,7 +193,7 @@ def test_backing_away_never_backs_into_someone_behind() -> None:
 @pytest.mark.parametrize("gap_m", [0.12, 0.04])
 def test_the_differential_drive_creeps_up_to_the_creep_margin_and_no_closer(gap_m) -> None:
     people = _standing([(2.0, 2.0)])
-    people._moving = np.array([[2.0 - 0.5 - gap_m, 2.0, 0.25]])  # ``gap_m`` short of them
+    people.s.moving = np.array([[2.0 - 0.5 - gap_m, 2.0, 0.25]])  # ``gap_m`` short of them
     assert people.guard(0.5, 0.0, 0.0) == (0.0, 0.0, 0.0)  # holonomic: it stops
     people.creep_mps = P.people.creep_speed_mps  # what install() sets on a differential drive
     vx, vy, _ = people.guard(0.5, 0.0, 0.0)
