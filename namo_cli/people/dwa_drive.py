@@ -12,8 +12,8 @@ the velocity it would like, on the robot's *estimated* pose
 * heading error ``e = angle(v_des) - yaw``;
 * ``omega = clip(k_omega e, +-yaw_rate_radps)``;
 * ``v = |v_des| max(0, cos e)``, and ``v = 0`` (turn in place) while ``|e|`` is above
-  :data:`~namo_cli.sim.drive.TURN_IN_PLACE_RAD` until it is below
-  :data:`~namo_cli.sim.drive.TURN_DONE_RAD` (the hysteresis of ``drive_path``).
+  :data:`~namo_cli.sim.carrot.TURN_IN_PLACE_RAD` until it is below
+  :data:`~namo_cli.sim.carrot.TURN_DONE_RAD` (the hysteresis of ``drive_path``).
 
 The window is seeded with the base's velocity along its heading, so what the planner
 thinks reachable is what the base does. The planner's rules are those of
@@ -61,8 +61,9 @@ from namo_cli.people.dwa_follow import (
 )
 from namo_cli.people.local_planner import local_velocity, static_clearance
 from namo_cli.people.pedestrians import Pedestrians
+from namo_cli.sim.carrot import TURN_DONE_RAD, TURN_IN_PLACE_RAD
 from namo_cli.sim.diffdrive import DiffDriveRobot
-from namo_cli.sim.drive import TURN_DONE_RAD, TURN_IN_PLACE_RAD, brake
+from namo_cli.sim.drive import brake
 from namo_cli.sim.follower import FollowResult, Polyline
 from namo_cli.sim.noise import Perception
 from namo_cli.sim.robot import wrap_angle

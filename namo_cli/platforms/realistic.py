@@ -30,46 +30,26 @@ from namo_cli.removal.diffdrive import LOOK_FRAMES, execute_realistic_removal
 from namo_cli.removal.diffdrive_plan import plan_realistic_removal
 from namo_cli.removal.types import RemovalOutcome, RemovalPlan
 from namo_cli.scenes.scene import Scene
+from namo_cli.sim.carrot import rollout_time_s
 from namo_cli.sim.diffdrive import RealisticWorld
-from namo_cli.sim.drive import TURN_IN_PLACE_RAD, drive_path
+from namo_cli.sim.drive import drive_path
 from namo_cli.sim.lidar import LidarScan
 from namo_cli.sim.noise import Perception, noise_generators
 from namo_cli.timing import PlanningClock
 
 #: Scans whose visible space is joined at a detection (0.5 s at the 10 Hz monitor).
 VISIBILITY_SCANS = 5
-#: Path resampling step of the turn estimate [m] (grid zig-zags are not turns).
-TURN_SAMPLE_M = 0.3
 
 
 def traverse_time_s(length_m: float, path_xy: np.ndarray, yaw_rad: float, params: Params) -> float:
-    """Time to follow ``(N, 2)`` path [m] with the differential drive from heading
-    ``yaw_rad`` [s]: length / speed + in-place turns (see
-    :meth:`RealisticPlatform.traverse_s`)."""
-    steps = np.hypot(*np.diff(path_xy, axis=0).T) if len(path_xy) > 1 else np.zeros(0)
-    length = float(steps.sum())
-    r = params.realistic
-    time_s = length_m / params.robot.speed_mps
-    if length < 1e-6:
-        return time_s
-    arc = np.concatenate([[0.0], np.cumsum(steps)])
-    at = np.arange(0.0, length, TURN_SAMPLE_M)
-    xs, ys = np.interp(at, arc, path_xy[:, 0]), np.interp(at, arc, path_xy[:, 1])
-    if len(at) < 2:
-        return time_s
-    headings = np.arctan2(np.diff(ys), np.diff(xs))
-    steps_rad = np.remainder(np.diff(np.concatenate([[yaw_rad], headings])) + np.pi, 2 * np.pi)
-    steps_rad -= np.pi
-    # A corner spread over a few samples is one turn: join consecutive steps of one sign.
-    in_place, run = 0.0, 0.0
-    for d in [*steps_rad.tolist(), 0.0]:
-        if abs(d) > 0.05 and (run == 0.0 or math.copysign(1.0, d) == math.copysign(1.0, run)):
-            run += d
-            continue
-        if abs(run) > TURN_IN_PLACE_RAD:
-            in_place += abs(run)
-        run = d if abs(d) > 0.05 else 0.0
-    return time_s + float(in_place) / (r.yaw_rate_radps * r.turn_efficiency)
+    """Time to follow ``(N, 2)`` path [m] with the differential drive from standstill at
+    heading ``yaw_rad`` [rad] to a stop at its end [s]: the drive's own control law rolled
+    out without noise (:func:`~namo_cli.sim.carrot.rollout_time_s`), so its turns in place,
+    its slowing into corners, accelerating and braking are all in it. ``length_m`` is
+    the grid length, for a path of one point (no motion)."""
+    if len(path_xy) < 2:
+        return length_m / params.robot.speed_mps
+    return rollout_time_s(path_xy, yaw_rad, params.realistic, params.sim)
 
 
 @dataclass(eq=False)
@@ -153,13 +133,8 @@ class RealisticPlatform:
     def traverse_s(
         self, length_m: float, path_xy: np.ndarray, yaw_rad: float | None = None
     ) -> float:
-        """Length / cruise speed plus the turns in place of the differential drive.
-
-        The base turns in place where the path's heading (over :data:`TURN_SAMPLE_M`
-        steps) changes by more than the drive's in-place threshold, and first to face the
-        path from ``yaw_rad`` (its own heading when None); each such turn takes its angle
-        over the achieved yaw rate (``yaw_rate_radps`` x ``turn_efficiency``).
-        """
+        """The drive's noise-free time along the path (:func:`traverse_time_s`), from
+        ``yaw_rad`` (its own heading when None)."""
         yaw = self.pose()[2] if yaw_rad is None else yaw_rad
         return traverse_time_s(length_m, path_xy, yaw, self.params)
 

@@ -43,6 +43,18 @@ from namo_cli.sim.world import World
 CONTACT_PERIOD_STEPS = 2
 
 
+def limit_command(
+    v: float, omega: float, last: tuple[float, float], base: RealisticParams, dt_s: float
+) -> tuple[float, float]:
+    """``(v [m/s], omega [rad/s])`` capped at the base's speed and yaw rate and changed
+    from ``last`` by at most its accelerations over ``dt_s`` [s]."""
+    v = min(max(v, -base.speed_mps), base.speed_mps)
+    omega = min(max(omega, -base.yaw_rate_radps), base.yaw_rate_radps)
+    lv, lw = last
+    dv, dw = base.accel_mps2 * dt_s, base.yaw_accel_radps2 * dt_s
+    return min(max(v, lv - dv), lv + dv), min(max(omega, lw - dw), lw + dw)
+
+
 @dataclass(frozen=True)
 class DiffDriveSnapshot(RobotSnapshot):
     """The base's state beyond pybullet's: the ``(v, omega)`` limiter and command noise."""
@@ -92,12 +104,7 @@ class DiffDriveRobot(HolonomicRobot):
         """
         dt = self.sim.time_step_s if dt_s is None else dt_s
         b = self.base
-        v = min(max(v, -b.speed_mps), b.speed_mps)
-        omega = min(max(omega, -b.yaw_rate_radps), b.yaw_rate_radps)
-        lv, lw = self._vw
-        dv, dw = b.accel_mps2 * dt, b.yaw_accel_radps2 * dt
-        v = min(max(v, lv - dv), lv + dv)
-        omega = min(max(omega, lw - dw), lw + dw)
+        v, omega = limit_command(v, omega, self._vw, b, dt)
         self._vw = (v, omega)
         ev, ew = self.command_noise.advance(dt)
         v_exec = v * (1.0 + float(ev))

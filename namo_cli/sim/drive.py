@@ -1,10 +1,9 @@
 """Following paths with the differential-drive base, on the robot's *estimated* pose.
 
-* :func:`drive_path`: an A* path, pure-pursuit style: the heading is steered toward a
-  carrot ``sim.lookahead_m`` ahead, with the simple tier's PID cross-track correction
-  folded into the aim; when the aim is far off the heading (more than
-  :data:`TURN_IN_PLACE_RAD`) the base stops and turns in place first. It brakes into
-  the last point within its acceleration limit.
+* :func:`drive_path`: an A* path by :class:`~namo_cli.sim.carrot.CarrotLaw` (a carrot
+  ``sim.lookahead_m`` ahead, the PID cross-track correction, turns in place above
+  :data:`~namo_cli.sim.carrot.TURN_IN_PLACE_RAD`, braking into the last point), whose
+  noise-free rollout is the realistic tier's traverse-time estimate.
 * :func:`turn_to`: turn in place to a heading.
 * :func:`follow_pull`: a pull path of the non-holonomic lattice
   (:func:`~namo_cli.planning.motion.plan_pull` with ``nonholonomic=True``), cut into its
@@ -26,20 +25,17 @@ from collections.abc import Callable
 import numpy as np
 
 from namo_cli.params import RealisticParams, SimParams
+from namo_cli.sim.carrot import (
+    BRAKE_MAX_S,
+    HEADING_GAIN,
+    REST_MPS,
+    CarrotLaw,
+)
 from namo_cli.sim.diffdrive import DiffDriveRobot
-from namo_cli.sim.follower import FollowResult, Polyline
+from namo_cli.sim.follower import FollowResult
 from namo_cli.sim.noise import Perception
 from namo_cli.sim.robot import wrap_angle
 from namo_cli.sim.world import World
-
-TURN_IN_PLACE_RAD = 0.8
-"""Aim error above which the base stops and turns in place [rad]."""
-TURN_DONE_RAD = 0.25
-"""Aim error below which a turn in place hands back to driving [rad]."""
-_HEADING_GAIN = 3.0
-"""Yaw-rate gain on the aim error [1/s]."""
-_BRAKE_FRACTION = 0.8
-_REST = 0.01
 
 StepHook = Callable[[World], None]
 
@@ -52,9 +48,9 @@ def _step(world: World, on_step: StepHook | None) -> None:
 
 def brake(world: World, robot: DiffDriveRobot, on_step: StepHook | None = None) -> None:
     """Ramp ``(v, omega)`` to zero within the limits, then hold still."""
-    for _ in range(int(3.0 / world.sim.time_step_s)):
+    for _ in range(int(BRAKE_MAX_S / world.sim.time_step_s)):
         v, w = robot.vw
-        if abs(v) < _REST and abs(w) < _REST:
+        if abs(v) < REST_MPS and abs(w) < REST_MPS:
             break
         robot.drive(0.0, 0.0)
         _step(world, on_step)
@@ -97,32 +93,21 @@ def drive_path(
             line, for docking and for a pull's drives.
         on_step: Called after every physics step.
     """
-    path = Polyline(path_xy)
-    dt = sim.time_step_s
-    tol = sim.goal_tolerance_m if tolerance_m is None else tolerance_m
-    cruise, brake_a = base.speed_mps, _BRAKE_FRACTION * base.accel_mps2
-    look = sim.lookahead_m
-    kp, ki, kd = sim.follower_kp, sim.follower_ki, sim.follower_kd
-    gx, gy = path.end
-    window = look + 2.0 * cruise * dt + 0.5
+    law = CarrotLaw(
+        path_xy, base, sim, tolerance_m=tolerance_m, reverse=reverse, along_track=along_track
+    )
     t0 = world.time_s
     held0 = world.held_s  # time held back for people is waiting, not being stuck
     next_monitor = monitor_period_s
-    seg, s = 0, 0.0
-    integral, prev_err = 0.0, None
     best_left, best_t = math.inf, 0.0
     max_cross = 0.0
-    turning = False
-    sign = -1.0 if reverse else 1.0
     reason = "budget"
     while True:
         elapsed = world.time_s - t0
         x, y, yaw = perception.pose(world)
-        s, seg, err, tx, ty = path.project(x, y, seg, s, window)
-        max_cross = max(max_cross, abs(err))
-        dist_goal = math.hypot(gx - x, gy - y)
-        left = max(path.length_m - s, dist_goal)
-        if (path.length_m - s if along_track else dist_goal) <= tol:
+        left, reached = law.track(x, y)
+        max_cross = max(max_cross, abs(law.err))
+        if reached:
             reason = "reached"
             break
         if monitor is not None and elapsed + 1e-9 >= next_monitor:
@@ -138,41 +123,7 @@ def drive_path(
             break
         if elapsed >= budget_s:
             break
-        if along_track and path.length_m - s <= look:
-            # Aim past the end on the last segment's line: the heading holds.
-            ex = gx + (look - (path.length_m - s)) * tx
-            ey = gy + (look - (path.length_m - s)) * ty
-            cx, cy = ex - x, ey - y
-            integral, prev_err = 0.0, None
-            corr = kp * err
-            left = path.length_m - s
-        elif path.length_m - s <= look:
-            cx, cy = gx - x, gy - y
-            integral, prev_err = 0.0, None
-            corr = 0.0
-        else:
-            px, py = path.point_at(s + look, seg)
-            cx, cy = px - x, py - y
-            integral += err * dt
-            deriv = 0.0 if prev_err is None else (err - prev_err) / dt
-            prev_err = err
-            corr = kp * err + ki * integral + kd * deriv
-        norm = math.hypot(cx, cy)
-        if norm > 1e-9:
-            cx, cy = cx / norm, cy / norm
-        # The simple tier's correction along the path normal, folded into the aim.
-        ax, ay = cx + corr * ty / max(cruise, 1e-6), cy - corr * tx / max(cruise, 1e-6)
-        heading = yaw + (math.pi if reverse else 0.0)
-        alpha = wrap_angle(math.atan2(ay, ax) - heading)
-        if abs(alpha) > TURN_IN_PLACE_RAD:
-            turning = True
-        elif abs(alpha) < TURN_DONE_RAD:
-            turning = False
-        if turning:
-            v = 0.0
-        else:
-            v = min(cruise, math.sqrt(2.0 * brake_a * left)) * max(math.cos(alpha), 0.0)
-        robot.drive(sign * v, _HEADING_GAIN * alpha)
+        robot.drive(*law.command(x, y, yaw))
         _step(world, on_step)
     brake(world, robot, on_step)
     x, y, _ = perception.pose(world)
@@ -219,7 +170,7 @@ def turn_to(
             break
         # Slow down into the target: the rate a yaw-acceleration-limited stop allows.
         w = min(
-            _HEADING_GAIN * abs(err), math.sqrt(2.0 * 0.8 * robot.base.yaw_accel_radps2 * abs(err))
+            HEADING_GAIN * abs(err), math.sqrt(2.0 * 0.8 * robot.base.yaw_accel_radps2 * abs(err))
         )
         robot.drive(0.0, math.copysign(max(w, 0.1), err))
         _step(world, on_step)

@@ -22,9 +22,6 @@ from namo_cli.cost.features import FEATURE_NAMES, feature_matrix
 from namo_cli.cost.masks import removal_masks
 from namo_cli.errors import MissingArtifactError
 from namo_cli.geometry.grid import GridSpec
-from namo_cli.params import Params
-from namo_cli.platforms.realistic import traverse_time_s
-from namo_cli.platforms.tiers import realistic_params
 
 SPEC = GridSpec((240, 240), 0.025, 0.0, 0.0)
 STATIC = np.zeros(SPEC.shape, dtype=bool)
@@ -136,18 +133,3 @@ def test_a_bad_model_file_names_train_cost(tmp_path: Path, text: str) -> None:
     path.write_text(text)
     with pytest.raises(MissingArtifactError, match="namo train-cost"):
         load_feature_estimator(path)
-
-
-def test_the_differential_drive_pays_for_its_turns() -> None:
-    params = realistic_params(Params())
-    r = params.realistic
-    straight = np.array([[0.0, 0.0], [2.0, 0.0]])
-    assert traverse_time_s(2.0, straight, 0.0, params) == pytest.approx(2.0 / r.speed_mps)
-    corner = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
-    turn = (math.pi / 2) / (r.yaw_rate_radps * r.turn_efficiency)
-    assert traverse_time_s(4.0, corner, 0.0, params) == pytest.approx(4.0 / r.speed_mps + turn)
-    # Facing away from the path: a half turn first.
-    behind = traverse_time_s(2.0, straight, math.pi, params)
-    assert behind == pytest.approx(
-        2.0 / r.speed_mps + math.pi / (r.yaw_rate_radps * r.turn_efficiency)
-    )

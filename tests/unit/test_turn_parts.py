@@ -23,24 +23,6 @@ def test_no_turn_part_without_a_finite_option() -> None:
     assert "detour_turn_s" not in parts and "rest_turn_s" not in parts
 
 
-def test_the_rest_is_timed_from_the_heading_the_pull_ends_with() -> None:
-    """A differential drive that pulled backwards first turns to face the way on: the
-    same path from the opposite heading costs the half turn over the achieved yaw rate."""
-    import numpy as np
-
-    from namo_cli.params import Params
-    from namo_cli.platforms.realistic import traverse_time_s
-    from namo_cli.platforms.tiers import realistic_params
-
-    params = realistic_params(Params())
-    path = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
-    facing = traverse_time_s(2.0, path, 0.0, params)
-    away = traverse_time_s(2.0, path, math.pi, params)
-    r = params.realistic
-    assert facing == pytest.approx(2.0 / params.robot.speed_mps)
-    assert away - facing == pytest.approx(math.pi / (r.yaw_rate_radps * r.turn_efficiency))
-
-
 def test_the_context_passes_the_start_heading_to_the_platform() -> None:
     import numpy as np
 
