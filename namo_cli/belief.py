@@ -7,12 +7,13 @@ at the pose the robot estimates (exact in the simple tier).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from scipy.ndimage import binary_dilation
+from scipy.ndimage import binary_dilation, distance_transform_edt
 
 from namo_cli.geometry.astar import GridPath, shortest_path
 from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
@@ -64,6 +65,10 @@ class Belief:
     margin_m: float = 0.03
     boxes: dict[str, KnownBox] = field(default_factory=dict)
     avoid: set[str] = field(default_factory=set)
+    # Free space of the static map by inflation radius, shared with the copies
+    # (:meth:`with_box`): the static map never changes, and its distance transform is
+    # most of a plan's time on a building-sized grid.
+    _static_free: dict[float, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 
     def box_mask(self, name: str) -> np.ndarray:
         """``(H, W) bool`` footprint of a known box."""
@@ -88,8 +93,27 @@ class Belief:
     def free(self, boxes: Iterable[str] | None = None) -> np.ndarray:
         """``(H, W) bool`` where the robot's centre may be (obstacles inflated by
         radius + margin)."""
-        dist = distance_to_obstacles_m(self.obstacles(boxes), self.spec.resolution_m)
-        return dist > self.robot_radius_m + self.margin_m
+        reach = self.robot_radius_m + self.margin_m
+        static_free = self._static_free.get(reach)
+        if static_free is None:
+            dist = distance_to_obstacles_m(self.static, self.spec.resolution_m)
+            static_free = self._static_free.setdefault(reach, dist > reach)
+        free = static_free.copy()
+        # The distance to the nearest obstacle is the smaller of the distances to the
+        # static map and to the boxes, so each box only clears the cells within reach of
+        # it: the same set as one transform of the whole map, at a box's cost.
+        pad = int(math.ceil(reach / self.spec.resolution_m)) + 1
+        h, w = self.spec.shape
+        for name in self.boxes if boxes is None else boxes:
+            mask = self.box_mask(name)
+            rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+            if rows.size == 0:
+                continue
+            r0, r1 = max(rows[0] - pad, 0), min(rows[-1] + pad + 1, h)
+            c0, c1 = max(cols[0] - pad, 0), min(cols[-1] + pad + 1, w)
+            near = distance_transform_edt(~mask[r0:r1, c0:c1]) * self.spec.resolution_m
+            free[r0:r1, c0:c1] &= near > reach
+        return free
 
     def plan(
         self,
@@ -116,6 +140,7 @@ class Belief:
         """A copy of this map with ``placed`` known and decided about: the map as it will
         be once that box is put down there (the original is not changed)."""
         trial = Belief(self.spec, self.static, self.robot_radius_m, self.margin_m)
+        trial._static_free = self._static_free
         trial.boxes = {**self.boxes, placed.name: placed}
         trial.avoid = set(self.avoid) | {placed.name}
         return trial

@@ -72,7 +72,7 @@ class StrategyContext:
         robot_radius_m: Robot radius [m].
         planning_belief: The map the robot re-plans with (its own clearance); the rest of
             the way after a removal is planned on it. ``belief`` when None.
-        traverse_s: The platform's time to follow a path [s] (turns included for a
+        traverse_s: The platform's time to follow a path [s] (the drive's dynamics for a
             differential drive); length / speed when None.
         plan_removal: Plans removing a box to a stock pose on the platform, from where
             the robot is (the plan, or why none exists); timed in ``clock``.
@@ -432,9 +432,10 @@ def people_parts(
 
 
 def turn_parts(parts: dict[str, float], speed_mps: float) -> None:
-    """Add the turn time of the detour and of the rest after a removal [s]: what the
-    platform's traverse time adds to length / speed (turns in place of a differential
-    drive; 0 for the holonomic base)."""
+    """Add the drive's share of the detour's and the rest's time [s]: what the
+    platform's traverse time adds to length / speed (for the differential drive its turns
+    in place, slowing into corners, accelerating and braking; 0 for the holonomic base).
+    The names keep ``turn``: in place turns are most of it."""
     for name in ("detour", "rest"):
         length, time_s = parts.get(f"{name}_length_m"), parts.get(f"{name}_time_s")
         if length is not None and time_s is not None and math.isfinite(time_s):

@@ -99,29 +99,61 @@ def fftconvolve_same(in1: np.ndarray, in2: np.ndarray) -> np.ndarray:
         return np.asarray([])
     if np.iscomplexobj(in1) or np.iscomplexobj(in2):
         raise TypeError("fftconvolve_same takes real arrays only")
-    s1, s2 = in1.shape, in2.shape
-    # As scipy: axes of length 1 broadcast in the product and get no transform.
-    axes = [a for a in range(in1.ndim) if s1[a] != 1 and s2[a] != 1]
-    shape = [s1[a] + s2[a] - 1 if a in axes else max(s1[a], s2[a]) for a in range(in1.ndim)]
-    if not axes:
-        full = in1 * in2
-    else:
-        if np.issubdtype(in1.dtype, np.integer):
-            in1 = in1.astype(np.float64)
-        if np.issubdtype(in2.dtype, np.integer):
-            in2 = in2.astype(np.float64)
-        fshape = [sp_fft.next_fast_len(shape[a], True) for a in axes]
-        spectrum = sp_fft.rfftn(in1, fshape, axes=axes) * sp_fft.rfftn(in2, fshape, axes=axes)
-        full = sp_fft.irfftn(spectrum, fshape, axes=axes)[tuple(slice(n) for n in shape)]
-    start = [(full.shape[a] - s1[a]) // 2 for a in range(in1.ndim)]
-    centre = tuple(slice(start[a], start[a] + s1[a]) for a in range(in1.ndim))
-    return np.array(full[centre], copy=True)
+    return SameConvolver(in1).same(in2)
 
 
-def _cspace(obstacles: np.ndarray, kernel: np.ndarray) -> np.ndarray:
-    """Cells where the kernel, centred there, overlaps an obstacle."""
-    hits = fftconvolve_same(obstacles.astype(np.float32), kernel[::-1, ::-1].astype(np.float32))
-    return hits > 0.5
+class SameConvolver:
+    """:func:`fftconvolve_same` of one array with many kernels, bit for bit: the array's
+    spectrum is computed once per transform size (a pull plan convolves one window with
+    32 footprints of one size).
+
+    Args:
+        in1: Real array, e.g. ``(H, W)`` float32 obstacle counts.
+    """
+
+    def __init__(self, in1: np.ndarray) -> None:
+        in1 = np.asarray(in1)
+        self.shape = in1.shape
+        self._in1 = in1.astype(np.float64) if np.issubdtype(in1.dtype, np.integer) else in1
+        self._raw = in1
+        self._spectra: dict[tuple[tuple[int, ...], tuple[int, ...]], np.ndarray] = {}
+
+    def same(self, in2: np.ndarray) -> np.ndarray:
+        """The central part of the full convolution with ``in2``, the shape of ``in1``
+        (``in2`` real, of the same number of dimensions)."""
+        in2 = np.asarray(in2)
+        s1, s2 = self.shape, in2.shape
+        # As scipy: axes of length 1 broadcast in the product and get no transform.
+        axes = [a for a in range(len(s1)) if s1[a] != 1 and s2[a] != 1]
+        shape = [s1[a] + s2[a] - 1 if a in axes else max(s1[a], s2[a]) for a in range(len(s1))]
+        if not axes:
+            full = self._raw * in2
+        else:
+            if np.issubdtype(in2.dtype, np.integer):
+                in2 = in2.astype(np.float64)
+            fshape = [sp_fft.next_fast_len(shape[a], True) for a in axes]
+            key = (tuple(axes), tuple(fshape))
+            spectrum1 = self._spectra.get(key)
+            if spectrum1 is None:
+                spectrum1 = self._spectra.setdefault(
+                    key, sp_fft.rfftn(self._in1, fshape, axes=axes)
+                )
+            # In place on a copy, as numpy computes scipy's product of two temporaries
+            # (its elision of temporaries takes another loop, which rounds differently).
+            spectrum = spectrum1.copy()
+            spectrum *= sp_fft.rfftn(in2, fshape, axes=axes)
+            full = sp_fft.irfftn(spectrum, fshape, axes=axes)[tuple(slice(n) for n in shape)]
+        start = [(full.shape[a] - s1[a]) // 2 for a in range(len(s1))]
+        centre = tuple(slice(start[a], start[a] + s1[a]) for a in range(len(s1)))
+        return np.array(full[centre], copy=True)
+
+
+def _cspace(obstacles: np.ndarray | SameConvolver, kernel: np.ndarray) -> np.ndarray:
+    """Cells where the kernel, centred there, overlaps an obstacle (``obstacles`` as a
+    bool grid, or its float32 :class:`SameConvolver`)."""
+    if not isinstance(obstacles, SameConvolver):
+        obstacles = SameConvolver(obstacles.astype(np.float32))
+    return obstacles.same(kernel[::-1, ::-1].astype(np.float32)) > 0.5
 
 
 @numba.njit(cache=True)
@@ -273,12 +305,13 @@ def plan_pull(
     # Twice as many footprints as headings: the odd ones check the swept half steps.
     n_fine = 2 * n_headings
     free_fine = np.empty((n_fine, size_px, size_px), dtype=np.bool_)
+    local_obstacles = SameConvolver(local.astype(np.float32))
     for q in range(n_fine):
         theta = 2.0 * math.pi * q / n_fine
         c, s = math.cos(theta), math.sin(theta)
         rotated = (c * offset[0] - s * offset[1], s * offset[0] + c * offset[1])
         kernel = compound_kernel(rotated, box_size_m, box_pose[2] + theta, robot_radius_m, res)
-        free_fine[q] = ~_cspace(local, kernel)
+        free_fine[q] = ~_cspace(local_obstacles, kernel)
     free = np.ascontiguousarray(free_fine[0::2])
     sweep_free = np.ascontiguousarray(free_fine[1::2])  # between heading k and k+1
 

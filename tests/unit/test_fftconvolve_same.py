@@ -83,3 +83,16 @@ def test_the_check_can_fail() -> None:
 def test_mismatched_dimensions_are_refused() -> None:
     with pytest.raises(ValueError):
         fftconvolve_same(np.ones((3, 3)), np.ones(3))
+
+
+def test_one_window_many_kernels_is_each_convolution_bit_for_bit() -> None:
+    """The pull planner convolves one window with 32 footprints through one
+    :class:`SameConvolver` (the window's spectrum once): each result is scipy's."""
+    from namo_cli.planning.motion import SameConvolver
+
+    rng = np.random.default_rng(7)
+    window = (rng.random((241, 241)) < 0.1).astype(np.float32)
+    convolver = SameConvolver(window)
+    for k in (61, 61, 61, 45):
+        kernel = (rng.random((k, k)) < 0.5).astype(np.float32)[::-1, ::-1]
+        assert np.array_equal(convolver.same(kernel), fftconvolve(window, kernel, "same"))
