@@ -16,7 +16,7 @@ import numpy as np
 from scipy.ndimage import binary_dilation, distance_transform_edt
 
 from namo_cli.geometry.astar import GridPath, shortest_path
-from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
+from namo_cli.geometry.grid import GridSpec, rasterize_rectangle, rectangle_window
 from namo_cli.geometry.inflate import distance_to_obstacles_m
 from namo_cli.geometry.visibility import visibility_from_ranges
 from namo_cli.scenes.raster import nearest_free_cell
@@ -65,10 +65,12 @@ class Belief:
     margin_m: float = 0.03
     boxes: dict[str, KnownBox] = field(default_factory=dict)
     avoid: set[str] = field(default_factory=set)
-    # Free space of the static map by inflation radius, shared with the copies
+    # Cells far from the static map, by distance and edge rule, shared with the copies
     # (:meth:`with_box`): the static map never changes, and its distance transform is
     # most of a plan's time on a building-sized grid.
-    _static_free: dict[float, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
+    _static_clear: dict[tuple[float, bool], np.ndarray] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     def box_mask(self, name: str) -> np.ndarray:
         """``(H, W) bool`` footprint of a known box."""
@@ -94,26 +96,47 @@ class Belief:
         """``(H, W) bool`` where the robot's centre may be (obstacles inflated by
         radius + margin)."""
         reach = self.robot_radius_m + self.margin_m
-        static_free = self._static_free.get(reach)
-        if static_free is None:
-            dist = distance_to_obstacles_m(self.static, self.spec.resolution_m)
-            static_free = self._static_free.setdefault(reach, dist > reach)
-        free = static_free.copy()
-        # The distance to the nearest obstacle is the smaller of the distances to the
-        # static map and to the boxes, so each box only clears the cells within reach of
-        # it: the same set as one transform of the whole map, at a box's cost.
-        pad = int(math.ceil(reach / self.spec.resolution_m)) + 1
-        h, w = self.spec.shape
-        for name in self.boxes if boxes is None else boxes:
-            mask = self.box_mask(name)
-            rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-            if rows.size == 0:
-                continue
-            r0, r1 = max(rows[0] - pad, 0), min(rows[-1] + pad + 1, h)
-            c0, c1 = max(cols[0] - pad, 0), min(cols[-1] + pad + 1, w)
-            near = distance_transform_edt(~mask[r0:r1, c0:c1]) * self.spec.resolution_m
-            free[r0:r1, c0:c1] &= near > reach
+        free = self.static_clear(reach).copy()
+        self.clear_of_boxes(free, self.boxes if boxes is None else boxes, reach)
         return free
+
+    def static_clear(self, distance_m: float, edge: bool = True) -> np.ndarray:
+        """``(H, W) bool`` cells farther than ``distance_m`` [m] from every static
+        obstacle cell (and from beyond the map's edge when ``edge``). Shared: do not
+        modify."""
+        key = (float(distance_m), bool(edge))
+        clear = self._static_clear.get(key)
+        if clear is None:
+            res = self.spec.resolution_m
+            if edge:
+                dist = distance_to_obstacles_m(self.static, res)
+            else:
+                dist = distance_transform_edt(~self.static) * res
+            clear = self._static_clear.setdefault(key, dist > distance_m)
+        return clear
+
+    def clear_of_boxes(
+        self, out: np.ndarray, boxes: Iterable[str], distance_m: float, off_static: bool = False
+    ) -> None:
+        """Keep in ``out`` (``(H, W) bool``, in place) only the cells farther than
+        ``distance_m`` [m] from every cell of ``boxes`` (those cells on the static map left
+        out when ``off_static``).
+
+        The distance to the nearest of several obstacle sets is the smallest of the
+        distances to each, so each box only clears the cells within reach of it: the
+        same set as one transform of the whole map, at a box's cost.
+        """
+        res = self.spec.resolution_m
+        pad = int(math.ceil(distance_m / res)) + 1
+        for name in boxes:
+            b = self.boxes[name]
+            r0, r1, c0, c1, inside = rectangle_window(
+                self.spec, b.pose[:2], b.size_m, b.pose[2], pad_cells=pad
+            )
+            if off_static:
+                inside &= ~self.static[r0:r1, c0:c1]
+            if inside.any():
+                out[r0:r1, c0:c1] &= distance_transform_edt(~inside) * res > distance_m
 
     def plan(
         self,
@@ -140,7 +163,7 @@ class Belief:
         """A copy of this map with ``placed`` known and decided about: the map as it will
         be once that box is put down there (the original is not changed)."""
         trial = Belief(self.spec, self.static, self.robot_radius_m, self.margin_m)
-        trial._static_free = self._static_free
+        trial._static_clear = self._static_clear
         trial.boxes = {**self.boxes, placed.name: placed}
         trial.avoid = set(self.avoid) | {placed.name}
         return trial

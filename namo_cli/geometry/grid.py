@@ -71,6 +71,38 @@ class GridSpec:
         return np.meshgrid(xs, ys)
 
 
+def rectangle_window(
+    spec: GridSpec,
+    center_xy_m: tuple[float, float],
+    size_m: tuple[float, float],
+    yaw_rad: float = 0.0,
+    pad_cells: int = 0,
+) -> tuple[int, int, int, int, np.ndarray]:
+    """An oriented rectangle's cells in a window of the grid: ``(r0, r1, c0, c1, inside)``
+    with ``inside`` the ``(r1 - r0, c1 - c0) bool`` cells whose centre lies inside, for
+    rows ``r0:r1`` and columns ``c0:c1`` (clipped to the grid, possibly empty); nothing
+    outside the window is inside. ``pad_cells`` widens the window by that many cells.
+    """
+    cx, cy = center_xy_m
+    half_w, half_h = size_m[0] / 2.0, size_m[1] / 2.0
+    reach = np.hypot(half_w, half_h) + spec.resolution_m
+    r0, c0 = spec.world_to_cell(cx - reach, cy - reach)
+    r1, c1 = spec.world_to_cell(cx + reach, cy + reach)
+    r0, c0 = max(r0 - pad_cells, 0), max(c0 - pad_cells, 0)
+    r1 = min(r1 + pad_cells + 1, spec.shape[0])
+    c1 = min(c1 + pad_cells + 1, spec.shape[1])
+    if r0 >= r1 or c0 >= c1:
+        return r0, r0, c0, c0, np.zeros((0, 0), dtype=bool)
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    xs = spec.origin_x_m + (np.arange(c0, c1) + 0.5) * spec.resolution_m - cx
+    ys = spec.origin_y_m + (np.arange(r0, r1) + 0.5) * spec.resolution_m - cy
+    gx, gy = np.meshgrid(xs, ys)
+    local_x = c * gx + s * gy
+    local_y = -s * gx + c * gy
+    inside = (np.abs(local_x) <= half_w) & (np.abs(local_y) <= half_h)
+    return r0, r1, c0, c1, inside
+
+
 def rasterize_rectangle(
     spec: GridSpec,
     center_xy_m: tuple[float, float],
@@ -89,25 +121,8 @@ def rasterize_rectangle(
         ``(H, W) bool``: True inside the rectangle.
     """
     out = np.zeros(spec.shape, dtype=bool)
-    cx, cy = center_xy_m
-    half_w, half_h = size_m[0] / 2.0, size_m[1] / 2.0
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    reach = np.hypot(half_w, half_h) + spec.resolution_m
-    r0, c0 = spec.world_to_cell(cx - reach, cy - reach)
-    r1, c1 = spec.world_to_cell(cx + reach, cy + reach)
-    r0, c0 = max(r0, 0), max(c0, 0)
-    r1, c1 = min(r1, spec.shape[0] - 1), min(c1, spec.shape[1] - 1)
-    if r0 > r1 or c0 > c1:
-        return out
-    rows = np.arange(r0, r1 + 1)
-    cols = np.arange(c0, c1 + 1)
-    xs = spec.origin_x_m + (cols + 0.5) * spec.resolution_m - cx
-    ys = spec.origin_y_m + (rows + 0.5) * spec.resolution_m - cy
-    gx, gy = np.meshgrid(xs, ys)
-    local_x = c * gx + s * gy
-    local_y = -s * gx + c * gy
-    inside = (np.abs(local_x) <= half_w) & (np.abs(local_y) <= half_h)
-    out[r0 : r1 + 1, c0 : c1 + 1] = inside
+    r0, r1, c0, c1, inside = rectangle_window(spec, center_xy_m, size_m, yaw_rad)
+    out[r0:r1, c0:c1] = inside
     return out
 
 

@@ -163,10 +163,28 @@ def nearest_free_cell(
     Returns:
         ``(row, col)``, or ``None`` when no candidate is free.
     """
-    candidates = free if within is None else free & within
-    rows, cols = np.nonzero(candidates)
-    if rows.size == 0:
-        return None
     r, c = spec.world_to_cell(x_m, y_m)
-    k = int(np.argmin((rows - r) ** 2 + (cols - c) ** 2))
-    return int(rows[k]), int(cols[k])
+    h, w = free.shape
+    if 0 <= r < h and 0 <= c < w and free[r, c] and (within is None or within[r, c]):
+        return int(r), int(c)  # the usual case: the point's own cell
+    # Growing windows: a candidate at distance d <= half the window's side is the
+    # nearest, and the first of the nearest in row-major order, as in the whole grid.
+    for half in (8, 32, 128, None):
+        if half is None:  # the whole grid
+            r0, r1, c0, c1 = 0, h, 0, w
+        else:
+            r0, r1 = max(r - half, 0), min(r + half + 1, h)
+            c0, c1 = max(c - half, 0), min(c + half + 1, w)
+            if r0 >= r1 or c0 >= c1:
+                continue
+        window = free[r0:r1, c0:c1]
+        if within is not None:
+            window = window & within[r0:r1, c0:c1]
+        rows, cols = np.nonzero(window)
+        if rows.size == 0:
+            continue
+        d2 = (rows + r0 - r) ** 2 + (cols + c0 - c) ** 2
+        k = int(np.argmin(d2))
+        if half is None or d2[k] <= half * half:
+            return int(rows[k] + r0), int(cols[k] + c0)
+    return None

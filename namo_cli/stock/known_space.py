@@ -65,15 +65,16 @@ A movable first seen during the pull is not watched for (the platform's recovery
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.ndimage import distance_transform_edt
+from scipy.ndimage import binary_erosion, distance_transform_edt
 
 from namo_cli.belief import Belief, KnownBox, Scan
-from namo_cli.geometry.grid import GridSpec, rasterize_rectangle
+from namo_cli.geometry.grid import GridSpec, rasterize_rectangle, rectangle_window
 from namo_cli.planning.turned_pull import stock_yaw_of
 from namo_cli.stock.proposers import SearchProposer, StockProposal, StockProposer, UnseenStock
 from namo_cli.stock.pulled_open import (
@@ -110,7 +111,13 @@ PULL_CLEARANCE_M = 0.03
 def clear_space(space: np.ndarray, resolution_m: float, clearance_m: float) -> np.ndarray:
     """``(H, W) bool`` the cells of ``space`` more than ``clearance_m`` [m] from its outside
     (a box set down flush against a wall cannot be pulled there without scraping it)."""
-    return space & (distance_transform_edt(space) * resolution_m > clearance_m)
+    # A cell is more than clearance_m from the outside when every cell within
+    # clearance_m of it is inside: an erosion by that disc, as the distance transform's
+    # own sqrt(di^2 + dj^2) x resolution measures it, with the map's edge not outside.
+    reach = int(math.floor(clearance_m / resolution_m)) + 1
+    i, j = np.mgrid[-reach : reach + 1, -reach : reach + 1]
+    disc = np.sqrt((i * i + j * j).astype(np.float64)) * resolution_m <= clearance_m
+    return space & binary_erosion(space, structure=disc, border_value=1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -328,12 +335,9 @@ def unexplained(belief: Belief) -> np.ndarray:
     """``(H, W) bool`` farther than :data:`EXPLAINED_M` from the static map and
     :data:`EXPLAINED_BY_BOX_M` from every known box: a lidar return there is something the
     map does not hold."""
-    res = belief.spec.resolution_m
-    far_from_walls = distance_transform_edt(~belief.static) * res > EXPLAINED_M
-    if not belief.boxes:
-        return far_from_walls
-    boxes = belief.obstacles(set(belief.boxes)) & ~belief.static
-    return far_from_walls & (distance_transform_edt(~boxes) * res > EXPLAINED_BY_BOX_M)
+    out = belief.static_clear(EXPLAINED_M, edge=False).copy()
+    belief.clear_of_boxes(out, belief.boxes, EXPLAINED_BY_BOX_M, off_static=True)
+    return out
 
 
 def return_cells(scan: Scan, spec: GridSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -361,7 +365,15 @@ def unmapped_space(scan: Scan, belief: Belief) -> np.ndarray:
     hits &= unexplained(belief)
     if not hits.any():
         return hits
-    return distance_transform_edt(~hits) * belief.spec.resolution_m <= UNMAPPED_REACH_M
+    # Only cells within reach of a hit can be near one: the transform in their window.
+    res = belief.spec.resolution_m
+    pad = int(math.ceil(UNMAPPED_REACH_M / res)) + 1
+    rows, cols = np.nonzero(hits)
+    r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, hits.shape[0])
+    c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, hits.shape[1])
+    out = np.zeros_like(hits)
+    out[r0:r1, c0:c1] = distance_transform_edt(~hits[r0:r1, c0:c1]) * res <= UNMAPPED_REACH_M
+    return out
 
 
 @dataclass(eq=False)
@@ -405,7 +417,9 @@ class StockWatch:
         """What takes the pose (a box's name, an unmapped return of ``scan``), or None."""
         belief = self.belief
         for name in belief.all_except(self.box.name):
-            if (belief.box_mask(name) & self._zone).any():
+            b = belief.boxes[name]
+            r0, r1, c0, c1, inside = rectangle_window(belief.spec, b.pose[:2], b.size_m, b.pose[2])
+            if (inside & self._zone[r0:r1, c0:c1]).any():
                 return name
         if scan is not None:
             rows, cols = return_cells(scan, belief.spec)

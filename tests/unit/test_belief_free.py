@@ -47,4 +47,4 @@ def test_copies_share_the_inflated_static_map_and_not_the_boxes() -> None:
     trial = belief.with_box(KnownBox("b", (1.0, 1.0, 0.0), (0.4, 0.4)))
     assert not np.array_equal(trial.free(["b"]), before)
     assert np.array_equal(belief.free([]), before)
-    assert trial._static_free is belief._static_free
+    assert trial._static_clear is belief._static_clear
