@@ -226,6 +226,8 @@ realistic:                    # the realistic tier (IV-B: Gazebo + Jackal); each
   planning_margin_m: 0.04     # localisation error needs more room than the simple tier's 0.03
   max_replans: 3
   decision_margin_m: 0.04     # stock poses and detours leave this much more room
+  traverse_slowdown: 0.028    # traverse estimate = noise-free rollout x 1.028: measured by
+                              # namo calibrate-drive (240 drives, dev layouts; 95 % CI 0.023-0.034)
 
 people:                       # pedestrians, both tiers (issue 15); level none = no one walks
   level: none                 # none | light | busy
@@ -256,4 +258,11 @@ people_bench:                 # stage people: Table V (beyond the paper) and the
   delay_duration_s: 120.0
   delay_warmup_s: 10.0
   delay_seeds: 3
+  workers: 0
+
+calibrate_drive:              # stage calibrate-drive: the value of realistic.traverse_slowdown
+  families: [borderline, doorways, corridor_alcove, stools]
+  scene_seed: 9               # development draws: the benchmark's family sets use seed 0
+  n: 30                       # layouts per family (240 drives: ~70 s on 2 cores)
+  seeds: 2
   workers: 0

@@ -98,6 +98,7 @@ STAGE_DIRS: dict[str, str] = {
     "collect-costs-realistic": "costs",
     "train-cost-realistic": "costs",
     "benchmark-realistic": "benchmark",
+    "calibrate-drive": "calibration",
 }
 
 

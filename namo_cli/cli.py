@@ -509,6 +509,23 @@ def train_decision(
     _print_summary(_run_stage(ctx, stage.run, steps=steps, eval_episodes=eval_episodes))
 
 
+@app.command("calibrate-drive")
+def calibrate_drive(
+    ctx: typer.Context,
+    n: Annotated[
+        int | None, typer.Option("--n", min=1, help="Layouts per family (calibrate_drive.n).")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", min=1, help="Worker processes (default: CPUs).")
+    ] = None,
+) -> None:
+    """Time the realistic drive against its noise-free rollout on development layouts
+    (the value of realistic.traverse_slowdown)."""
+    from stages import calibrate_drive as stage
+
+    _print_summary(_run_stage(ctx, stage.run, n=n, workers=workers))
+
+
 @app.command("params")
 def show_params(ctx: typer.Context) -> None:
     """List every parameter with its value in force and what it means."""

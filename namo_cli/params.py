@@ -544,6 +544,14 @@ class RealisticParams:
         "down a few cm off its stock pose still leaves the path open",
         ge=0,
     )
+    traverse_slowdown: float = _p(
+        0.028,
+        "what the noise adds to the drive's time, as a share of its noise-free rollout: "
+        "the traverse estimate is rollout x (1 + this) (measured by namo calibrate-drive "
+        "on development layouts)",
+        ge=0,
+        le=1,
+    )
 
 
 @dataclass(frozen=True)
@@ -648,6 +656,21 @@ class PeopleBenchParams:
 
 
 @dataclass(frozen=True)
+class CalibrateDriveParams:
+    """Stage ``calibrate-drive``: the realistic drive's time against its noise-free
+    rollout, on development layouts with their boxes taken out (never the benchmark's:
+    the family sets of ``namo benchmark`` are drawn with seed 0)."""
+
+    families: tuple[str, ...] = _p(
+        ["borderline", "doorways", "corridor_alcove", "stools"], "layout families"
+    )
+    scene_seed: int = _p(9, "seed of the family draws (0 is the benchmark's own)", ge=1)
+    n: int = _p(30, "layouts per family", ge=1)
+    seeds: int = _p(2, "start/goal draws (and noise seeds) per layout", ge=1)
+    workers: int = _p(0, "worker processes; 0 = the CPU count", ge=0)
+
+
+@dataclass(frozen=True)
 class Params:
     """All parameters, one section per concern or stage."""
 
@@ -672,6 +695,7 @@ class Params:
     realistic: RealisticParams = field(default_factory=RealisticParams)
     people: PeopleParams = field(default_factory=PeopleParams)
     people_bench: PeopleBenchParams = field(default_factory=PeopleBenchParams)
+    calibrate_drive: CalibrateDriveParams = field(default_factory=CalibrateDriveParams)
 
     def section(self, name: str) -> Any:
         """A section by name, e.g. ``params.section("robot")``."""

@@ -45,11 +45,13 @@ def traverse_time_s(length_m: float, path_xy: np.ndarray, yaw_rad: float, params
     """Time to follow ``(N, 2)`` path [m] with the differential drive from standstill at
     heading ``yaw_rad`` [rad] to a stop at its end [s]: the drive's own control law rolled
     out without noise (:func:`~namo_cli.sim.carrot.rollout_time_s`), so its turns in place,
-    its slowing into corners, accelerating and braking are all in it. ``length_m`` is
-    the grid length, for a path of one point (no motion)."""
+    its slowing into corners, accelerating and braking are all in it, times
+    ``1 + realistic.traverse_slowdown`` for what the noise adds on average (measured by
+    ``namo calibrate-drive``). ``length_m`` is the grid length, for a path of one point."""
     if len(path_xy) < 2:
         return length_m / params.robot.speed_mps
-    return rollout_time_s(path_xy, yaw_rad, params.realistic, params.sim)
+    rollout = rollout_time_s(path_xy, yaw_rad, params.realistic, params.sim)
+    return rollout * (1.0 + params.realistic.traverse_slowdown)
 
 
 @dataclass(eq=False)
