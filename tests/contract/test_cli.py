@@ -24,6 +24,7 @@ STAGES = [
     "report",
     "repro",
     "run",
+    "calibrate-drive",
 ]
 runner = CliRunner()
 
@@ -127,6 +128,15 @@ def test_train_decision_rejects_a_bad_budget_in_one_line(tmp_path: Path) -> None
     with pytest.raises(NamoInputError, match="at least 1"):
         train_decision.run(Params(), tmp_path, steps=0)
     assert not (tmp_path / "decision").exists()
+
+
+def test_calibrate_drive_refuses_an_unknown_family_or_the_benchmark_seed(tmp_path: Path) -> None:
+    root = str(tmp_path / "a")
+    for bad in ("calibrate_drive.families=[hallways]", "calibrate_drive.scene_seed=0"):
+        result = runner.invoke(app, ["--artifacts", root, "--set", bad, "calibrate-drive"])
+        assert result.exit_code == 2, result.output
+        assert "Traceback" not in result.output
+    assert not (tmp_path / "a" / "calibration").exists()
 
 
 RUN_OURS = ("--set", "cost.model=gbt", "run", "--scene", "e", "--strategy", "ours")
