@@ -40,6 +40,30 @@ class KnownBox:
     size_m: tuple[float, float]
 
 
+class PlanningCache(dict):
+    """A content-addressed cache of planning intermediates (values depend only on their
+    keys): shared, never copied, by every copy of the map and every snapshot of an episode
+    (a branch cannot change what a key means). At most ``max_items`` entries (the oldest
+    go first); unbounded when None."""
+
+    def __init__(self, max_items: int | None = None) -> None:
+        super().__init__()
+        self.max_items = max_items
+
+    def put(self, key: object, value: object) -> object:
+        """Store ``value`` under ``key`` (evicting the oldest when full); return it."""
+        if self.max_items is not None and len(self) >= self.max_items:
+            del self[next(iter(self))]
+        self[key] = value
+        return value
+
+    def __copy__(self) -> PlanningCache:
+        return self
+
+    def __deepcopy__(self, memo: dict[int, object]) -> PlanningCache:
+        return self
+
+
 @dataclass
 class Belief:
     """The robot's map.
@@ -68,8 +92,13 @@ class Belief:
     # Cells far from the static map, by distance and edge rule, shared with the copies
     # (:meth:`with_box`): the static map never changes, and its distance transform is
     # most of a plan's time on a building-sized grid.
-    _static_clear: dict[tuple[float, bool], np.ndarray] = field(
-        default_factory=dict, repr=False, compare=False
+    _static_clear: PlanningCache = field(
+        default_factory=lambda: PlanningCache(), repr=False, compare=False
+    )
+    #: The pull planner's footprint spectra (:func:`~namo_cli.planning.motion.plan_pull`):
+    #: the same box and grasp give the same 32 footprints for every stock pose tried.
+    pull_spectra: PlanningCache = field(
+        default_factory=lambda: PlanningCache(max_items=128), repr=False, compare=False
     )
 
     def box_mask(self, name: str) -> np.ndarray:
@@ -112,7 +141,7 @@ class Belief:
                 dist = distance_to_obstacles_m(self.static, res)
             else:
                 dist = distance_transform_edt(~self.static) * res
-            clear = self._static_clear.setdefault(key, dist > distance_m)
+            clear = self._static_clear.put(key, dist > distance_m)
         return clear
 
     def clear_of_boxes(
@@ -164,6 +193,7 @@ class Belief:
         be once that box is put down there (the original is not changed)."""
         trial = Belief(self.spec, self.static, self.robot_radius_m, self.margin_m)
         trial._static_clear = self._static_clear
+        trial.pull_spectra = self.pull_spectra
         trial.boxes = {**self.boxes, placed.name: placed}
         trial.avoid = set(self.avoid) | {placed.name}
         return trial

@@ -118,9 +118,10 @@ class SameConvolver:
         self._raw = in1
         self._spectra: dict[tuple[tuple[int, ...], tuple[int, ...]], np.ndarray] = {}
 
-    def same(self, in2: np.ndarray) -> np.ndarray:
+    def same(self, in2: np.ndarray, spectra: dict | None = None) -> np.ndarray:
         """The central part of the full convolution with ``in2``, the shape of ``in1``
-        (``in2`` real, of the same number of dimensions)."""
+        (``in2`` real, of the same number of dimensions). ``spectra``, when given, keeps
+        ``in2``'s spectrum by its bytes (the pull planner's footprints recur)."""
         in2 = np.asarray(in2)
         s1, s2 = self.shape, in2.shape
         # As scipy: axes of length 1 broadcast in the product and get no transform.
@@ -141,19 +142,34 @@ class SameConvolver:
             # In place on a copy, as numpy computes scipy's product of two temporaries
             # (its elision of temporaries takes another loop, which rounds differently).
             spectrum = spectrum1.copy()
-            spectrum *= sp_fft.rfftn(in2, fshape, axes=axes)
+            if spectra is None:
+                spectrum *= sp_fft.rfftn(in2, fshape, axes=axes)
+            else:
+                key2 = (in2.tobytes(), in2.shape, in2.dtype.str, key)
+                spectrum2 = spectra.get(key2)
+                if spectrum2 is None:
+                    spectrum2 = sp_fft.rfftn(in2, fshape, axes=axes)
+                    put = getattr(spectra, "put", None)
+                    if put is not None:
+                        put(key2, spectrum2)
+                    else:
+                        spectra[key2] = spectrum2
+                spectrum *= spectrum2
             full = sp_fft.irfftn(spectrum, fshape, axes=axes)[tuple(slice(n) for n in shape)]
         start = [(full.shape[a] - s1[a]) // 2 for a in range(len(s1))]
         centre = tuple(slice(start[a], start[a] + s1[a]) for a in range(len(s1)))
         return np.array(full[centre], copy=True)
 
 
-def _cspace(obstacles: np.ndarray | SameConvolver, kernel: np.ndarray) -> np.ndarray:
+def _cspace(
+    obstacles: np.ndarray | SameConvolver, kernel: np.ndarray, spectra: dict | None = None
+) -> np.ndarray:
     """Cells where the kernel, centred there, overlaps an obstacle (``obstacles`` as a
-    bool grid, or its float32 :class:`SameConvolver`)."""
+    bool grid, or its float32 :class:`SameConvolver`; ``spectra``: a cache of the
+    kernels' spectra)."""
     if not isinstance(obstacles, SameConvolver):
         obstacles = SameConvolver(obstacles.astype(np.float32))
-    return obstacles.same(kernel[::-1, ::-1].astype(np.float32)) > 0.5
+    return obstacles.same(np.ascontiguousarray(kernel[::-1, ::-1], dtype=np.float32), spectra) > 0.5
 
 
 @numba.njit(cache=True)
@@ -253,6 +269,7 @@ def plan_pull(
     end_ok: np.ndarray | None = None,
     clearance_m: float = 0.0,
     stock_yaw_rad: float | None = None,
+    spectra: dict | None = None,
 ) -> PullPlan | None:
     """Plan the pull of an attached box to its stock pose.
 
@@ -278,6 +295,9 @@ def plan_pull(
         stock_yaw_rad: The box's yaw at the stock pose [rad] (a turned stock pose,
             :mod:`namo_cli.planning.turned_pull`); None: its own footprint (own yaw, 180
             degrees, quarter turns of a square box).
+        spectra: A cache of the footprints' spectra (e.g. the belief's
+            ``pull_spectra``): the same plans, faster when a box is tried at several
+            stock poses from one grasp.
 
     Returns:
         The plan, or ``None`` when no collision-free pull exists in the window.
@@ -311,7 +331,7 @@ def plan_pull(
         c, s = math.cos(theta), math.sin(theta)
         rotated = (c * offset[0] - s * offset[1], s * offset[0] + c * offset[1])
         kernel = compound_kernel(rotated, box_size_m, box_pose[2] + theta, robot_radius_m, res)
-        free_fine[q] = ~_cspace(local_obstacles, kernel)
+        free_fine[q] = ~_cspace(local_obstacles, kernel, spectra)
     free = np.ascontiguousarray(free_fine[0::2])
     sweep_free = np.ascontiguousarray(free_fine[1::2])  # between heading k and k+1
 

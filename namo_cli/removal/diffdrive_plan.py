@@ -109,6 +109,7 @@ def plan_realistic_removal(
                 nonholonomic=True,
                 end_ok=end_ok,
                 stock_yaw_rad=stock_yaw_rad,
+                spectra=belief.pull_spectra,
             )
             if pull is None:
                 continue
@@ -167,6 +168,7 @@ def replan_pull(
             nonholonomic=True,
             end_ok=end_ok,
             stock_yaw_rad=stock_yaw_rad,
+            spectra=belief.pull_spectra,
         )
 
 

@@ -60,3 +60,37 @@ def test_no_pull_into_a_closed_pocket() -> None:
     box, size = (3.5, 1.5, 0.0), (0.4, 0.4)
     g = grasp_pose(box, size, (1.0, 1.5), 0.25, 0.05)
     assert plan_pull(occ, spec, g[:2], g[2], box, size, (3.5, 2.55), 0.25) is None
+
+
+def test_cached_footprint_spectra_give_the_same_pulls() -> None:
+    """The belief's footprint cache is filled by one stock pose and read by the next: the
+    plans are those made without it, array for array."""
+    from namo_cli.belief import PlanningCache
+
+    spec, occ = corridor_with_alcove()
+    box, size = (3.5, 1.5, 0.0), (0.4, 0.6)
+    g = grasp_pose(box, size, (1.0, 1.5), 0.25, 0.05)
+    cache = PlanningCache(max_items=128)
+    for stock in [(3.5, 2.55), (3.3, 2.5), (3.5, 2.55), (5.0, 1.5)]:
+        for clearance in (0.03, 0.0):
+            plain = plan_pull(occ, spec, g[:2], g[2], box, size, stock, 0.25, clearance_m=clearance)
+            cached = plan_pull(
+                occ, spec, g[:2], g[2], box, size, stock, 0.25, clearance_m=clearance, spectra=cache
+            )
+            assert (plain is None) == (cached is None)
+            if plain is not None:
+                assert np.array_equal(plain.robot_poses, cached.robot_poses)
+                assert np.array_equal(plain.box_poses, cached.box_poses)
+    assert 0 < len(cache) <= 2 * 16  # one spectrum per footprint of the one grasp
+
+
+def test_the_planning_cache_is_shared_and_bounded() -> None:
+    import copy
+
+    from namo_cli.belief import PlanningCache
+
+    cache = PlanningCache(max_items=2)
+    for k in "abc":
+        cache.put(k, k)
+    assert list(cache) == ["b", "c"]
+    assert copy.deepcopy(cache) is cache and copy.copy(cache) is cache
