@@ -50,12 +50,10 @@ class PlanningCache(dict):
         super().__init__()
         self.max_items = max_items
 
-    def put(self, key: object, value: object) -> object:
-        """Store ``value`` under ``key`` (evicting the oldest when full); return it."""
-        if self.max_items is not None and len(self) >= self.max_items:
+    def __setitem__(self, key: object, value: object) -> None:
+        if self.max_items is not None and key not in self and len(self) >= self.max_items:
             del self[next(iter(self))]
-        self[key] = value
-        return value
+        super().__setitem__(key, value)
 
     def __copy__(self) -> PlanningCache:
         return self
@@ -95,9 +93,11 @@ class Belief:
     _static_clear: PlanningCache = field(
         default_factory=lambda: PlanningCache(), repr=False, compare=False
     )
-    #: The pull planner's footprint spectra (:func:`~namo_cli.planning.motion.plan_pull`):
-    #: the same box and grasp give the same 32 footprints for every stock pose tried.
-    pull_spectra: PlanningCache = field(
+    #: Planning intermediates that recur while deciding: the pull planner's footprint
+    #: spectra (the same box and grasp give the same 32 footprints for every stock pose
+    #: tried, :func:`~namo_cli.planning.motion.plan_pull`) and the symbolic task plans
+    #: (:func:`~namo_cli.removal.types.task_plan_tail`).
+    planning_cache: PlanningCache = field(
         default_factory=lambda: PlanningCache(max_items=128), repr=False, compare=False
     )
 
@@ -141,7 +141,8 @@ class Belief:
                 dist = distance_to_obstacles_m(self.static, res)
             else:
                 dist = distance_transform_edt(~self.static) * res
-            clear = self._static_clear.put(key, dist > distance_m)
+            clear = dist > distance_m
+            self._static_clear[key] = clear
         return clear
 
     def clear_of_boxes(
@@ -193,7 +194,7 @@ class Belief:
         be once that box is put down there (the original is not changed)."""
         trial = Belief(self.spec, self.static, self.robot_radius_m, self.margin_m)
         trial._static_clear = self._static_clear
-        trial.pull_spectra = self.pull_spectra
+        trial.planning_cache = self.planning_cache
         trial.boxes = {**self.boxes, placed.name: placed}
         trial.avoid = set(self.avoid) | {placed.name}
         return trial

@@ -149,11 +149,7 @@ class SameConvolver:
                 spectrum2 = spectra.get(key2)
                 if spectrum2 is None:
                     spectrum2 = sp_fft.rfftn(in2, fshape, axes=axes)
-                    put = getattr(spectra, "put", None)
-                    if put is not None:
-                        put(key2, spectrum2)
-                    else:
-                        spectra[key2] = spectrum2
+                    spectra[key2] = spectrum2
                 spectrum *= spectrum2
             full = sp_fft.irfftn(spectrum, fshape, axes=axes)[tuple(slice(n) for n in shape)]
         start = [(full.shape[a] - s1[a]) // 2 for a in range(len(s1))]
@@ -296,7 +292,7 @@ def plan_pull(
             :mod:`namo_cli.planning.turned_pull`); None: its own footprint (own yaw, 180
             degrees, quarter turns of a square box).
         spectra: A cache of the footprints' spectra (e.g. the belief's
-            ``pull_spectra``): the same plans, faster when a box is tried at several
+            ``planning_cache``): the same plans, faster when a box is tried at several
             stock poses from one grasp.
 
     Returns:

@@ -109,7 +109,7 @@ def plan_realistic_removal(
                 nonholonomic=True,
                 end_ok=end_ok,
                 stock_yaw_rad=stock_yaw_rad,
-                spectra=belief.pull_spectra,
+                spectra=belief.planning_cache,
             )
             if pull is None:
                 continue
@@ -117,7 +117,7 @@ def plan_realistic_removal(
             nav_xy[-1] = pre
             chosen = (grasp, nav_xy, pull)
             break
-    task = task_plan_tail(box.name, reachable, chosen is not None, clock)
+    task = task_plan_tail(box.name, reachable, chosen is not None, clock, belief.planning_cache)
     if isinstance(task, str):
         return task
     assert chosen is not None
@@ -168,7 +168,7 @@ def replan_pull(
             nonholonomic=True,
             end_ok=end_ok,
             stock_yaw_rad=stock_yaw_rad,
-            spectra=belief.pull_spectra,
+            spectra=belief.planning_cache,
         )
 
 

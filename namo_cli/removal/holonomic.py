@@ -73,7 +73,7 @@ def plan_box_removal(
                     params.robot.radius_m,
                     clearance_m=clearance,
                     stock_yaw_rad=stock_yaw_rad,
-                    spectra=belief.pull_spectra,
+                    spectra=belief.planning_cache,
                 )
                 if pull is not None:
                     break
@@ -81,7 +81,7 @@ def plan_box_removal(
                 break
         if pull is None:
             nav = nav if any_nav else None
-    task = task_plan_tail(box.name, any_nav, pull is not None, clock)
+    task = task_plan_tail(box.name, any_nav, pull is not None, clock, belief.planning_cache)
     if isinstance(task, str):
         return task
     assert nav is not None and pull is not None

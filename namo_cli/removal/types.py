@@ -74,7 +74,11 @@ class RemovalOutcome:
 
 
 def task_plan_tail(
-    box_name: str, reachable: bool, pulled: bool, clock: PlanningClock
+    box_name: str,
+    reachable: bool,
+    pulled: bool,
+    clock: PlanningClock,
+    cache: dict | None = None,
 ) -> TaskPlan | str:
     """The task plan once motion planning has run, or why none exists (timed as ``task_plan``).
 
@@ -83,13 +87,22 @@ def task_plan_tail(
         reachable: A grasp pose of the box can be reached.
         pulled: A pull from such a grasp to the stock pose exists.
         clock: Planning clock.
+        cache: Plans already made (e.g. the belief's ``planning_cache``): the symbolic
+            problem is the same for every stock pose tried, so it is solved once; a
+            lookup is timed like a plan.
     """
+    key = ("task_plan", box_name, reachable, pulled)
     with clock.measure("task_plan"):
+        if cache is not None and key in cache:
+            return cache[key]
         try:
-            return plan_removal(
+            plan: TaskPlan | str = plan_removal(
                 [box_name],
                 no_grasp=[] if reachable else [box_name],
                 no_stock=[] if pulled else [box_name],
             )
         except TaskPlanningError:
-            return "grasp_unreachable" if not reachable else "no_pull_path"
+            plan = "grasp_unreachable" if not reachable else "no_pull_path"
+        if cache is not None:
+            cache[key] = plan
+        return plan

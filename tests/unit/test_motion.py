@@ -91,6 +91,7 @@ def test_the_planning_cache_is_shared_and_bounded() -> None:
 
     cache = PlanningCache(max_items=2)
     for k in "abc":
-        cache.put(k, k)
+        cache[k] = k
+    cache["c"] = "again"  # a key already there evicts nothing
     assert list(cache) == ["b", "c"]
     assert copy.deepcopy(cache) is cache and copy.copy(cache) is cache
