@@ -90,9 +90,7 @@ class Belief:
     # Cells far from the static map, by distance and edge rule, shared with the copies
     # (:meth:`with_box`): the static map never changes, and its distance transform is
     # most of a plan's time on a building-sized grid.
-    _static_clear: PlanningCache = field(
-        default_factory=lambda: PlanningCache(), repr=False, compare=False
-    )
+    _static_clear: PlanningCache = field(default_factory=PlanningCache, repr=False, compare=False)
     #: Planning intermediates that recur while deciding: the pull planner's footprint
     #: spectra (the same box and grasp give the same 32 footprints for every stock pose
     #: tried, :func:`~namo_cli.planning.motion.plan_pull`) and the symbolic task plans

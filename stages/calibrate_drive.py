@@ -10,6 +10,8 @@ drives only what is missing, and refuses rows made with other parameters.
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -64,9 +66,6 @@ def run(
             parameters.
         NamoInputError: An unknown layout family.
     """
-    import dataclasses
-    import os
-
     from namo_cli.factory import make_proposer
     from namo_cli.scenes.families import FAMILIES
 

@@ -16,14 +16,13 @@ the benchmark's, so the calibration never sees an evaluation layout.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from namo_cli.artifacts import params_digest
 from namo_cli.params import Params
 
 #: Columns of one calibration drive.
@@ -61,25 +60,26 @@ def drive_params_hash(params: Params) -> str:
     key = {k: data[k] for k in ("seed", "grid", "robot", "sensing", "sim")}
     key["realistic"] = realistic
     key["scene_seed"] = params.calibrate_drive.scene_seed
-    text = json.dumps(key, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return params_digest(key)
 
 
 class DriveRunner:
     """Drives calibration tasks in one process (a worker's state)."""
 
     def __init__(self, params: Params, proposer: Any) -> None:
+        from namo_cli.platforms.tiers import tier_spec
         from namo_cli.strategies import BypassStrategy
 
         self.params = params
         self.proposer = proposer
         self.strategy = BypassStrategy()
         self.hash = drive_params_hash(params)
+        # The realistic base's limits, which the episode's platform drives with.
+        self.base = tier_spec("realistic").effective_params(params)
 
     def run(self, task: tuple[str, str, int]) -> dict[str, Any]:
         """Drive one task; its row (:data:`DRIVE_COLUMNS`)."""
         from namo_cli.episode import run_episode
-        from namo_cli.platforms.tiers import tier_spec
         from namo_cli.scenes.registry import resolve_scene
         from namo_cli.sim.carrot import rollout_time_s
 
@@ -88,13 +88,16 @@ class DriveRunner:
         record = run_episode(
             scene, self.strategy, seed, self.params, self.proposer, tier="realistic"
         )
-        eff = tier_spec("realistic").effective_params(self.params)
         path = np.asarray(record.initial_path_xy_m, dtype=float).reshape(-1, 2)
         rollout = math.nan
         if len(path) > 1:
             # The episode starts the base at yaw 0 where the path begins.
             rollout = rollout_time_s(
-                path, 0.0, eff.realistic, eff.sim, start_xy_m=tuple(record.start_xy_m)
+                path,
+                0.0,
+                self.base.realistic,
+                self.base.sim,
+                start_xy_m=tuple(record.start_xy_m),
             )
         realised = float(record.execution_s)
         return {

@@ -136,21 +136,18 @@ class SameConvolver:
             key = (tuple(axes), tuple(fshape))
             spectrum1 = self._spectra.get(key)
             if spectrum1 is None:
-                spectrum1 = self._spectra.setdefault(
-                    key, sp_fft.rfftn(self._in1, fshape, axes=axes)
-                )
+                spectrum1 = sp_fft.rfftn(self._in1, fshape, axes=axes)
+                self._spectra[key] = spectrum1
+            key2 = None if spectra is None else (in2.tobytes(), in2.shape, in2.dtype.str, key)
+            spectrum2 = None if key2 is None else spectra.get(key2)
+            if spectrum2 is None:
+                spectrum2 = sp_fft.rfftn(in2, fshape, axes=axes)
+                if key2 is not None:
+                    spectra[key2] = spectrum2
             # In place on a copy, as numpy computes scipy's product of two temporaries
             # (its elision of temporaries takes another loop, which rounds differently).
             spectrum = spectrum1.copy()
-            if spectra is None:
-                spectrum *= sp_fft.rfftn(in2, fshape, axes=axes)
-            else:
-                key2 = (in2.tobytes(), in2.shape, in2.dtype.str, key)
-                spectrum2 = spectra.get(key2)
-                if spectrum2 is None:
-                    spectrum2 = sp_fft.rfftn(in2, fshape, axes=axes)
-                    spectra[key2] = spectrum2
-                spectrum *= spectrum2
+            spectrum *= spectrum2
             full = sp_fft.irfftn(spectrum, fshape, axes=axes)[tuple(slice(n) for n in shape)]
         start = [(full.shape[a] - s1[a]) // 2 for a in range(len(s1))]
         centre = tuple(slice(start[a], start[a] + s1[a]) for a in range(len(s1)))

@@ -7,7 +7,6 @@ be the better estimate than length / speed.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -16,11 +15,10 @@ import pytest
 from namo_cli.params import Params, RealisticParams
 from namo_cli.platforms.realistic import traverse_time_s
 from namo_cli.platforms.tiers import realistic_params
-from namo_cli.scenes.scene import Rect, Scene
 from namo_cli.sim.carrot import rollout_time_s
-from namo_cli.sim.diffdrive import RealisticWorld
 from namo_cli.sim.drive import drive_path
-from namo_cli.sim.noise import Perception, noise_generators, silenced
+from namo_cli.sim.noise import silenced
+from tests.unit.test_realistic_drive import setup
 
 PATHS = {
     "straight": [[0.8, 0.8], [4.8, 0.8]],
@@ -31,21 +29,9 @@ PATHS = {
 
 
 def drive(noise: RealisticParams, path: np.ndarray, yaw: float, seed: int = 0) -> float:
-    params = realistic_params(dataclasses.replace(Params(), realistic=noise))
-    scene = Scene(
-        name="rollout",
-        kind="custom",
-        width_m=6.0,
-        height_m=3.0,
-        start_region=Rect(0.3, 0.3, 1.0, 1.0),
-        goal_region=Rect(5.0, 2.0, 5.7, 2.7),
-    )
-    gens = noise_generators(0, "rollout", seed)
-    world = RealisticWorld.build(scene, params, (*path[0], yaw), gens["command"])
+    world, perception, params = setup(noise, pose=(*path[0], yaw), seed=seed)
     with world:
-        res = drive_path(
-            world, world.base, Perception(noise, gens), path, noise, params.sim, budget_s=120
-        )
+        res = drive_path(world, world.base, perception, path, noise, params.sim, budget_s=120)
     assert res.reached
     return res.time_s
 
