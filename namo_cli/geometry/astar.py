@@ -83,8 +83,11 @@ def heap_pop(keys, vals, size):
 def _astar_kernel(free, sr, sc, gr, gc, moves):
     h, w = free.shape
     n = h * w
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
+    # Only reached cells are read: `seen` (zero pages, mapped lazily) stands for
+    # g = inf, so a building-sized grid is not filled on every call.
+    g = np.empty(n)
+    parent = np.empty(n, dtype=np.int64)
+    seen = np.zeros(n, dtype=np.bool_)
     closed = np.zeros(n, dtype=np.bool_)
     cap = 8 * n + 1
     keys = np.empty(cap)
@@ -92,6 +95,7 @@ def _astar_kernel(free, sr, sc, gr, gc, moves):
     start = sr * w + sc
     goal = gr * w + gc
     g[start] = 0.0
+    seen[start] = True
     size = heap_push(keys, vals, 0, 0.0, start)
     sqrt2 = math.sqrt(2.0)
     while size > 0:
@@ -120,14 +124,47 @@ def _astar_kernel(free, sr, sc, gr, gc, moves):
             if closed[nb]:
                 continue
             cand = g[node] + step
-            if cand < g[nb]:
+            if not seen[nb] or cand < g[nb]:
+                seen[nb] = True
                 g[nb] = cand
                 parent[nb] = node
                 ar = abs(nr - gr)
                 ac = abs(nc - gc)
                 heur = max(ar, ac) + (sqrt2 - 1.0) * min(ar, ac)
                 size = heap_push(keys, vals, size, cand + heur, nb)
-    return g[goal], parent
+    return (g[goal] if seen[goal] else np.inf), parent
+
+
+@numba.njit(cache=True)
+def _connected(free, sr, sc, gr, gc):
+    """Whether the goal is in the start's 4-connected free component: the cells A*
+    reaches, since a diagonal move needs both cells beside it free. A flood fill costs a
+    few per cent of a search that must exhaust the component to find no path."""
+    h, w = free.shape
+    goal = gr * w + gc
+    visited = np.zeros(h * w, dtype=np.bool_)
+    stack = np.empty(h * w, dtype=np.int64)
+    stack[0] = sr * w + sc
+    visited[stack[0]] = True
+    size = 1
+    while size > 0:
+        size -= 1
+        node = stack[size]
+        if node == goal:
+            return True
+        r = node // w
+        c = node - r * w
+        for k in range(4):
+            nr = r + (1, -1, 0, 0)[k]
+            nc = c + (0, 0, 1, -1)[k]
+            if nr < 0 or nr >= h or nc < 0 or nc >= w or not free[nr, nc]:
+                continue
+            nb = nr * w + nc
+            if not visited[nb]:
+                visited[nb] = True
+                stack[size] = nb
+                size += 1
+    return False
 
 
 def _unwind(parent: np.ndarray, start: int, goal: int, width: int) -> np.ndarray:
@@ -170,6 +207,9 @@ def shortest_path(
     """
     free = np.ascontiguousarray(free, dtype=np.bool_)
     if not _check(free, start_rc, goal_rc):
+        return None
+    sr, sc, gr, gc = (int(v) for v in (*start_rc, *goal_rc))
+    if not _connected(free, sr, sc, gr, gc):
         return None
     cost, parent = _astar_kernel(
         free, int(start_rc[0]), int(start_rc[1]), int(goal_rc[0]), int(goal_rc[1]), _MOVES

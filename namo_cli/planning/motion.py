@@ -23,11 +23,11 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy import fft as sp_fft
 from scipy.ndimage import distance_transform_edt
 
 from namo_cli.geometry.astar import heap_pop, heap_push
-from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
+from namo_cli.geometry.grid import GridSpec, crop_window
+from namo_cli.planning.cspace import FootprintOverlap, compound_half_px, compound_kernel
 from namo_cli.planning.turned_pull import goal_headings
 
 
@@ -47,130 +47,15 @@ class PullPlan:
     length_m: float
 
 
-def compound_kernel(
-    offset_xy_m: tuple[float, float],
-    box_size_m: tuple[float, float],
-    box_yaw_rad: float,
-    robot_radius_m: float,
-    resolution_m: float,
-) -> np.ndarray:
-    """Footprint of robot disc + box, centred on the robot: ``(K, K) bool``, K odd.
-
-    Args:
-        offset_xy_m: Box centre minus robot centre, in the world frame [m].
-        box_size_m: Box sides ``(along its x, along its y)`` [m].
-        box_yaw_rad: Box yaw in the world frame [rad].
-        robot_radius_m: Robot disc radius [m].
-        resolution_m: Cell side [m/px].
-    """
-    reach = math.hypot(*offset_xy_m) + math.hypot(*box_size_m) / 2.0
-    half = int(math.ceil(max(reach, robot_radius_m) / resolution_m)) + 1
-    k = 2 * half + 1
-    spec = GridSpec(
-        (k, k), resolution_m, -(half + 0.5) * resolution_m, -(half + 0.5) * resolution_m
-    )
-    xs, ys = spec.cell_centres()
-    disc = xs**2 + ys**2 <= robot_radius_m**2
-    box = rasterize_rectangle(spec, offset_xy_m, box_size_m, box_yaw_rad)
-    return disc | box
-
-
-def fftconvolve_same(in1: np.ndarray, in2: np.ndarray) -> np.ndarray:
-    """``scipy.signal.fftconvolve(in1, in2, "same")`` for real arrays, bit for bit.
-
-    The same algorithm on :mod:`scipy.fft` (same transform sizes, same precision:
-    float32 stays float32), without importing :mod:`scipy.signal`, which costs about
-    half a second at start-up. ``tests/unit/test_fftconvolve_same.py`` holds it to
-    ``np.array_equal`` with scipy's on random inputs of the shapes used here.
-
-    Args:
-        in1: Real array, e.g. ``(H, W)`` float32 obstacle counts.
-        in2: Real array of the same number of dimensions, e.g. a ``(K, K)`` kernel.
-
-    Returns:
-        The central part of the full linear convolution, the shape of ``in1``.
-    """
-    in1, in2 = np.asarray(in1), np.asarray(in2)
-    if in1.ndim == in2.ndim == 0:
-        return in1 * in2
-    if in1.ndim != in2.ndim:
-        raise ValueError("in1 and in2 should have the same dimensionality")
-    if in1.size == 0 or in2.size == 0:
-        return np.asarray([])
-    if np.iscomplexobj(in1) or np.iscomplexobj(in2):
-        raise TypeError("fftconvolve_same takes real arrays only")
-    return SameConvolver(in1).same(in2)
-
-
-class SameConvolver:
-    """:func:`fftconvolve_same` of one array with many kernels, bit for bit: the array's
-    spectrum is computed once per transform size (a pull plan convolves one window with
-    32 footprints of one size).
-
-    Args:
-        in1: Real array, e.g. ``(H, W)`` float32 obstacle counts.
-    """
-
-    def __init__(self, in1: np.ndarray) -> None:
-        in1 = np.asarray(in1)
-        self.shape = in1.shape
-        self._in1 = in1.astype(np.float64) if np.issubdtype(in1.dtype, np.integer) else in1
-        self._raw = in1
-        self._spectra: dict[tuple[tuple[int, ...], tuple[int, ...]], np.ndarray] = {}
-
-    def same(self, in2: np.ndarray, spectra: dict | None = None) -> np.ndarray:
-        """The central part of the full convolution with ``in2``, the shape of ``in1``
-        (``in2`` real, of the same number of dimensions). ``spectra``, when given, keeps
-        ``in2``'s spectrum by its bytes (the pull planner's footprints recur)."""
-        in2 = np.asarray(in2)
-        s1, s2 = self.shape, in2.shape
-        # As scipy: axes of length 1 broadcast in the product and get no transform.
-        axes = [a for a in range(len(s1)) if s1[a] != 1 and s2[a] != 1]
-        shape = [s1[a] + s2[a] - 1 if a in axes else max(s1[a], s2[a]) for a in range(len(s1))]
-        if not axes:
-            full = self._raw * in2
-        else:
-            if np.issubdtype(in2.dtype, np.integer):
-                in2 = in2.astype(np.float64)
-            fshape = [sp_fft.next_fast_len(shape[a], True) for a in axes]
-            key = (tuple(axes), tuple(fshape))
-            spectrum1 = self._spectra.get(key)
-            if spectrum1 is None:
-                spectrum1 = sp_fft.rfftn(self._in1, fshape, axes=axes)
-                self._spectra[key] = spectrum1
-            key2 = None if spectra is None else (in2.tobytes(), in2.shape, in2.dtype.str, key)
-            spectrum2 = None if key2 is None else spectra.get(key2)
-            if spectrum2 is None:
-                spectrum2 = sp_fft.rfftn(in2, fshape, axes=axes)
-                if key2 is not None:
-                    spectra[key2] = spectrum2
-            # In place on a copy, as numpy computes scipy's product of two temporaries
-            # (its elision of temporaries takes another loop, which rounds differently).
-            spectrum = spectrum1.copy()
-            spectrum *= spectrum2
-            full = sp_fft.irfftn(spectrum, fshape, axes=axes)[tuple(slice(n) for n in shape)]
-        start = [(full.shape[a] - s1[a]) // 2 for a in range(len(s1))]
-        centre = tuple(slice(start[a], start[a] + s1[a]) for a in range(len(s1)))
-        return np.array(full[centre], copy=True)
-
-
-def _cspace(
-    obstacles: np.ndarray | SameConvolver, kernel: np.ndarray, spectra: dict | None = None
-) -> np.ndarray:
-    """Cells where the kernel, centred there, overlaps an obstacle (``obstacles`` as a
-    bool grid, or its float32 :class:`SameConvolver`; ``spectra``: a cache of the
-    kernels' spectra)."""
-    if not isinstance(obstacles, SameConvolver):
-        obstacles = SameConvolver(obstacles.astype(np.float32))
-    return obstacles.same(np.ascontiguousarray(kernel[::-1, ::-1], dtype=np.float32), spectra) > 0.5
-
-
 @numba.njit(cache=True)
 def _lattice_astar(free, start, goals, rot_cost, sweep_free, move_ok):
     n_head, h, w = free.shape
     n = n_head * h * w
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
+    # Only the states reached are ever read: `seen` (zero pages, lazily mapped) stands
+    # for g = inf, so a window of 16 x 241^2 states is not filled on every call.
+    g = np.empty(n)
+    parent = np.empty(n, dtype=np.int64)
+    seen = np.zeros(n, dtype=np.bool_)
     closed = np.zeros(n, dtype=np.bool_)
     cap = 12 * n + 1
     keys = np.empty(cap)
@@ -185,6 +70,7 @@ def _lattice_astar(free, start, goals, rot_cost, sweep_free, move_ok):
         goal_rc[i, 0] = rem // w
         goal_rc[i, 1] = rem % w
     g[start] = 0.0
+    seen[start] = True
     size = 1
     keys[0] = 0.0
     vals[0] = start
@@ -233,7 +119,8 @@ def _lattice_astar(free, start, goals, rot_cost, sweep_free, move_ok):
             if closed[nb]:
                 continue
             cand = g[node] + step
-            if cand < g[nb]:
+            if not seen[nb] or cand < g[nb]:
+                seen[nb] = True
                 g[nb] = cand
                 parent[nb] = node
                 best = np.inf
@@ -243,7 +130,7 @@ def _lattice_astar(free, start, goals, rot_cost, sweep_free, move_ok):
                     hq = max(ar, ac) + (sqrt2 - 1.0) * min(ar, ac)
                     best = min(best, hq)
                 size = heap_push(keys, vals, size, cand + best, nb)
-    return found, parent, g
+    return found, parent
 
 
 def plan_pull(
@@ -318,13 +205,19 @@ def plan_pull(
     # Twice as many footprints as headings: the odd ones check the swept half steps.
     n_fine = 2 * n_headings
     free_fine = np.empty((n_fine, size_px, size_px), dtype=np.bool_)
-    local_obstacles = SameConvolver(local.astype(np.float32))
+    local_obstacles = FootprintOverlap(local)
     for q in range(n_fine):
         theta = 2.0 * math.pi * q / n_fine
         c, s = math.cos(theta), math.sin(theta)
         rotated = (c * offset[0] - s * offset[1], s * offset[0] + c * offset[1])
-        kernel = compound_kernel(rotated, box_size_m, box_pose[2] + theta, robot_radius_m, res)
-        free_fine[q] = ~_cspace(local_obstacles, kernel, spectra)
+        params = (rotated, tuple(box_size_m), box_pose[2] + theta, robot_radius_m, res)
+        side = 2 * compound_half_px(rotated, box_size_m, robot_radius_m, res) + 1
+        free_fine[q] = ~local_obstacles.overlaps(
+            make_kernel=lambda params=params: compound_kernel(*params),
+            kernel_shape=(side, side),
+            key=("compound", *params),
+            cache=spectra,
+        )
     free = np.ascontiguousarray(free_fine[0::2])
     sweep_free = np.ascontiguousarray(free_fine[1::2])  # between heading k and k+1
 
@@ -352,7 +245,7 @@ def plan_pull(
     rot_cost = max(float(np.hypot(*offset)) * 2.0 * math.pi / n_headings / res, 0.5)
     start = sr * size_px + sc
     move_ok = translation_mask(n_headings, robot_yaw_rad, nonholonomic)
-    found, parent, _cost = _lattice_astar(
+    found, parent = _lattice_astar(
         free, start, np.asarray(goals, dtype=np.int64), rot_cost, sweep_free, move_ok
     )
     if found < 0:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from namo_cli.geometry.grid import GridSpec, crop_window, rasterize_rectangle
-from namo_cli.planning.motion import fftconvolve_same
+from namo_cli.planning.cspace import FootprintOverlap
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,8 +78,7 @@ class StockSituation:
         centre = self.box_cell
         bad = crop_window(self.bad_cells(), centre, window_px, True)
         kernel = self.envelope_kernel()
-        hits = fftconvolve_same(bad.astype(np.float32), kernel[::-1, ::-1].astype(np.float32))
-        ok = hits < 0.5
+        ok = ~FootprintOverlap(bad).overlaps(kernel)
         # The envelope must stay inside the window too (its cells off-window are unknown).
         half = kernel.shape[0] // 2
         ok[:half, :] = ok[-half:, :] = False

@@ -80,3 +80,23 @@ def test_no_corner_cutting() -> None:
 def test_rejects_non_2d() -> None:
     with pytest.raises(ValueError):
         shortest_path(np.ones(5, dtype=bool), (0, 0), (0, 1), 0.1)
+
+
+def test_the_flood_fill_says_what_the_search_finds() -> None:
+    """``shortest_path`` answers "no path" by a 4-connected flood fill before searching:
+    it must agree with the search itself, diagonal squeezes included."""
+    from namo_cli.geometry.astar import _MOVES, _astar_kernel, _connected
+
+    rng = np.random.default_rng(8)
+    disagree = unreachable = 0
+    for _ in range(300):
+        h, w = (int(v) for v in rng.integers(3, 14, size=2))
+        free = rng.random((h, w)) > rng.uniform(0.2, 0.6)
+        sr, sc, gr, gc = (int(rng.integers(n)) for n in (h, w, h, w))
+        if not (free[sr, sc] and free[gr, gc]):
+            continue
+        cost, _ = _astar_kernel(free, sr, sc, gr, gc, _MOVES)
+        disagree += _connected(free, sr, sc, gr, gc) != np.isfinite(cost)
+        unreachable += not np.isfinite(cost)
+    assert disagree == 0
+    assert unreachable > 20
