@@ -79,60 +79,8 @@ def heap_pop(keys, vals, size):
     return top, size
 
 
-@numba.njit(cache=True)
-def _astar_kernel(free, sr, sc, gr, gc, moves):
-    h, w = free.shape
-    n = h * w
-    # Only reached cells are read: `seen` (zero pages, mapped lazily) stands for
-    # g = inf, so a building-sized grid is not filled on every call.
-    g = np.empty(n)
-    parent = np.empty(n, dtype=np.int64)
-    seen = np.zeros(n, dtype=np.bool_)
-    closed = np.zeros(n, dtype=np.bool_)
-    cap = 8 * n + 1
-    keys = np.empty(cap)
-    vals = np.empty(cap, dtype=np.int64)
-    start = sr * w + sc
-    goal = gr * w + gc
-    g[start] = 0.0
-    seen[start] = True
-    size = heap_push(keys, vals, 0, 0.0, start)
-    sqrt2 = math.sqrt(2.0)
-    while size > 0:
-        node, size = heap_pop(keys, vals, size)
-        if closed[node]:
-            continue
-        if node == goal:
-            break
-        closed[node] = True
-        r = node // w
-        c = node - r * w
-        for k in range(8):
-            dr = moves[k, 0]
-            dc = moves[k, 1]
-            nr = r + dr
-            nc = c + dc
-            if nr < 0 or nr >= h or nc < 0 or nc >= w or not free[nr, nc]:
-                continue
-            if k >= 4:
-                if not free[r + dr, c] or not free[r, c + dc]:
-                    continue
-                step = sqrt2
-            else:
-                step = 1.0
-            nb = nr * w + nc
-            if closed[nb]:
-                continue
-            cand = g[node] + step
-            if not seen[nb] or cand < g[nb]:
-                seen[nb] = True
-                g[nb] = cand
-                parent[nb] = node
-                ar = abs(nr - gr)
-                ac = abs(nc - gc)
-                heur = max(ar, ac) + (sqrt2 - 1.0) * min(ar, ac)
-                size = heap_push(keys, vals, size, cand + heur, nb)
-    return (g[goal] if seen[goal] else np.inf), parent
+#: Expansions after which a search checks that a path can exist at all (speed only).
+_CONNECTIVITY_CHECK_AFTER = 16384
 
 
 @numba.njit(cache=True)
@@ -165,6 +113,68 @@ def _connected(free, sr, sc, gr, gc):
                 stack[size] = nb
                 size += 1
     return False
+
+
+@numba.njit(cache=True)
+def _astar_kernel(free, sr, sc, gr, gc, moves, check_after):
+    h, w = free.shape
+    n = h * w
+    # Only reached cells are read: `seen` (zero pages, mapped lazily) stands for
+    # g = inf, so a building-sized grid is not filled on every call.
+    g = np.empty(n)
+    parent = np.empty(n, dtype=np.int64)
+    seen = np.zeros(n, dtype=np.bool_)
+    closed = np.zeros(n, dtype=np.bool_)
+    cap = 8 * n + 1
+    keys = np.empty(cap)
+    vals = np.empty(cap, dtype=np.int64)
+    start = sr * w + sc
+    goal = gr * w + gc
+    g[start] = 0.0
+    seen[start] = True
+    size = heap_push(keys, vals, 0, 0.0, start)
+    sqrt2 = math.sqrt(2.0)
+    expanded = 0
+    while size > 0:
+        node, size = heap_pop(keys, vals, size)
+        if closed[node]:
+            continue
+        if node == goal:
+            break
+        closed[node] = True
+        expanded += 1
+        # A search that finds no path must exhaust the start's component; a long one
+        # asks a flood fill (a few per cent of that) once whether the goal is in it.
+        if expanded == check_after and not _connected(free, sr, sc, gr, gc):
+            return np.inf, parent
+        r = node // w
+        c = node - r * w
+        for k in range(8):
+            dr = moves[k, 0]
+            dc = moves[k, 1]
+            nr = r + dr
+            nc = c + dc
+            if nr < 0 or nr >= h or nc < 0 or nc >= w or not free[nr, nc]:
+                continue
+            if k >= 4:
+                if not free[r + dr, c] or not free[r, c + dc]:
+                    continue
+                step = sqrt2
+            else:
+                step = 1.0
+            nb = nr * w + nc
+            if closed[nb]:
+                continue
+            cand = g[node] + step
+            if not seen[nb] or cand < g[nb]:
+                seen[nb] = True
+                g[nb] = cand
+                parent[nb] = node
+                ar = abs(nr - gr)
+                ac = abs(nc - gc)
+                heur = max(ar, ac) + (sqrt2 - 1.0) * min(ar, ac)
+                size = heap_push(keys, vals, size, cand + heur, nb)
+    return (g[goal] if seen[goal] else np.inf), parent
 
 
 def _unwind(parent: np.ndarray, start: int, goal: int, width: int) -> np.ndarray:
@@ -208,11 +218,14 @@ def shortest_path(
     free = np.ascontiguousarray(free, dtype=np.bool_)
     if not _check(free, start_rc, goal_rc):
         return None
-    sr, sc, gr, gc = (int(v) for v in (*start_rc, *goal_rc))
-    if not _connected(free, sr, sc, gr, gc):
-        return None
     cost, parent = _astar_kernel(
-        free, int(start_rc[0]), int(start_rc[1]), int(goal_rc[0]), int(goal_rc[1]), _MOVES
+        free,
+        int(start_rc[0]),
+        int(start_rc[1]),
+        int(goal_rc[0]),
+        int(goal_rc[1]),
+        _MOVES,
+        _CONNECTIVITY_CHECK_AFTER,
     )
     if not np.isfinite(cost):
         return None

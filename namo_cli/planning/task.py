@@ -3,19 +3,19 @@
 The paper generates the action sequence with PDDLStream, which is not packaged. Here the
 same structure runs on packaged parts: the PDDL domain ``domain.pddl`` beside this file
 (the paper's m = 3 actions), a problem written as PDDL text from a :class:`Situation`,
-both parsed by tarski, grounded here (STRIPS with negative preconditions; static facts
-are compiled away), and solved by a classical planner:
+both read by :mod:`namo_cli.planning.pddl` (STRIPS with typing and negative
+preconditions), grounded here (static facts are compiled away), and solved by a
+classical planner:
 
 - ``"lapkt-brfs"`` (default): LAPKT's breadth-first search engine (``BRFS_Planner``),
   driven in process through its STRIPS interface; it writes its plan to a file in a
   temporary directory, which is read back and checked against the ground task.
-- ``"tarski-bfs"``: a breadth-first search over the same ground operators, written here.
+- ``"bfs"``: a breadth-first search over the same ground operators, written here.
 
 Both return a shortest plan and expand operators in grounding order, so they give the same
-plan; the tests hold them to that. Most of a plan's time is tarski's ANTLR parser reading
-the domain and problem text (the benchmarks measure it). The
-domain is parsed on every call because a parsed tarski language can be neither copied
-(``FirstOrderLanguage.__deepcopy__`` returns itself) nor pickled, so it cannot be reused.
+plan; the tests hold them to that. The domain is read once per process. tarski's parser,
+which read both texts until the reader of :mod:`~namo_cli.planning.pddl` replaced it (20 of
+a plan's 24 ms), is the tests' reference for the ground tasks.
 
 The LAPKT engine prints its progress from C++; file descriptor 1 is pointed at a file in the
 temporary directory for the duration of the call. That is process-wide: do not plan from
@@ -24,16 +24,16 @@ working directory, one more reason to use BRFS, which writes nothing outside its
 LAPKT 0.2.1 also never frees its ground problem (``~STRIPS_Interface`` does not delete it):
 each call leaks ~35 KB (one box) to ~130 KB (two boxes), measured. Harmless for the plans
 of an episode or a cost-collection run; for loops of many thousands of plans use
-``"tarski-bfs"``, which gives the same plans.
+``"bfs"``, which gives the same plans.
 
-Licences, from the wheels' METADATA: tarski 0.9.1 is Apache-2.0; lapkt 0.2.1 is MIT (also
-stated in the header of ``lapkt/load_planner.py``). Both fit this MIT project; pyperplan
-(GPL-3.0) is deliberately not used.
+Licence, from the wheel's METADATA: lapkt 0.2.1 is MIT (also stated in the header of
+``lapkt/load_planner.py``), as this project; pyperplan (GPL-3.0) is deliberately not used.
 """
 
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import re
 import sys
@@ -44,13 +44,20 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal, get_args
+from typing import Literal, get_args
 
-if TYPE_CHECKING:  # tarski loads when a task is planned, not when this module is imported
-    from tarski.fstrips import Problem
-    from tarski.syntax import Atom, Variable
+from namo_cli.planning.pddl import (
+    Domain,
+    PddlError,
+    Problem,
+    atom_key,
+    bindings,
+    read_domain,
+    read_problem,
+)
+from namo_cli.planning.pddl import Literal as PddlLiteral
 
-PlannerName = Literal["lapkt-brfs", "tarski-bfs"]
+PlannerName = Literal["lapkt-brfs", "bfs"]
 
 
 def _lapkt_available() -> bool:
@@ -61,7 +68,7 @@ def _lapkt_available() -> bool:
 
 #: LAPKT when installed (``pip install 'namo[lapkt]'``: wheels exist for Linux x86_64 with
 #: glibc >= 2.35 and Windows), else the breadth-first search here; both give the same plans.
-DEFAULT_PLANNER: PlannerName = "lapkt-brfs" if _lapkt_available() else "tarski-bfs"
+DEFAULT_PLANNER: PlannerName = "lapkt-brfs" if _lapkt_available() else "bfs"
 ActionName = Literal["nav", "load", "unload"]
 PoseRole = Literal["start", "grasp", "drop", "resume", "place", "stock"]
 
@@ -271,113 +278,63 @@ class _GroundTask:
     goal_neg: tuple[int, ...]
 
 
-def _literals(formula: object, what: str) -> list[tuple[Atom, bool]]:
-    from tarski.syntax import Atom, CompoundFormula, Connective, Tautology
-
-    """A conjunction of literals as (atom, positive) pairs; anything else is refused."""
-    if isinstance(formula, Tautology):
-        return []
-    if isinstance(formula, Atom):
-        return [(formula, True)]
-    if isinstance(formula, CompoundFormula):
-        if formula.connective == Connective.And:
-            return [lit for sub in formula.subformulas for lit in _literals(sub, what)]
-        if formula.connective == Connective.Not and isinstance(formula.subformulas[0], Atom):
-            return [(formula.subformulas[0], False)]
-    raise TaskPlanningError(f"{what}: only conjunctions of literals are supported, got {formula}")
-
-
-def _atom_key(atom: Atom, binding: dict[str, str]) -> str:
-    from tarski.syntax import Variable
-
-    args = [binding[t.symbol] if isinstance(t, Variable) else str(t.symbol) for t in atom.subterms]
-    return f"({' '.join([atom.predicate.name, *args])})"
-
-
-def _bindings(
-    params: Sequence[Variable],
-    domains: Sequence[Sequence[str]],
-    static_at: Sequence[Sequence[tuple[Atom, bool]]],
-    init_atoms: set[str],
-) -> Iterator[dict[str, str]]:
-    """Parameter bindings, the last parameter varying fastest; static literals prune early."""
-    binding: dict[str, str] = {}
-
-    def extend(k: int) -> Iterator[dict[str, str]]:
-        if k == len(params):
-            yield dict(binding)
-            return
-        for value in domains[k]:
-            binding[params[k].symbol] = value
-            if all((_atom_key(a, binding) in init_atoms) == pos for a, pos in static_at[k]):
-                yield from extend(k + 1)
-        binding.pop(params[k].symbol, None)
-
-    yield from extend(0)
-
-
-def _ground(problem: Problem) -> _GroundTask:
-    from tarski.fstrips import AddEffect, DelEffect
-    from tarski.syntax import Atom, Tautology, Variable
-
+def _ground(domain: Domain, problem: Problem) -> _GroundTask:
     """Ground every action over the typed objects; static literals are checked here.
 
     Operators come out in a fixed order (actions as in the domain, parameters varying over
     objects in declaration order, the last fastest), which both planners expand in.
     """
-    lang = problem.language
-    actions = list(problem.actions.values())
-    fluent_preds = {eff.atom.predicate.name for a in actions for eff in a.effects}
-    for a in actions:
-        for eff in a.effects:
-            if not isinstance(eff, AddEffect | DelEffect) or not isinstance(
-                eff.condition, Tautology
-            ):
-                raise TaskPlanningError(f"action {a.name}: only plain add/delete effects")
-    init = [x for x in problem.init.as_atoms() if isinstance(x, Atom)]
-    init_atoms = {_atom_key(x, {}) for x in init}
-    constants = list(lang.constants())
+    actions = domain.actions
+    fluent_preds = {atom[0] for a in actions for atom, _ in a.effect}
+    init_atoms = {atom_key(x, {}) for x in problem.init}
 
     raw_ops = []
     for action in actions:
-        params = list(action.parameters)
-        literals = _literals(action.precondition, f"action {action.name}")
-        fluent_lits = [(a, pos) for a, pos in literals if a.predicate.name in fluent_preds]
-        effects = [(eff.atom, isinstance(eff, AddEffect)) for eff in action.effects]
-        position = {v.symbol: i for i, v in enumerate(params)}
+        params = [v for v, _ in action.parameters]
+        position = {v: i for i, v in enumerate(params)}
+        literals = action.precondition
+        for atom, _ in (*literals, *action.effect):
+            unknown = [t for t in atom[1] if t.startswith("?") and t not in position]
+            if unknown:
+                raise TaskPlanningError(f"action {action.name}: undeclared {unknown}")
+        fluent_lits = [(a, pos) for a, pos in literals if a[0] in fluent_preds]
         # a static literal is checked as soon as its last variable is bound
-        static_at: list[list[tuple[Atom, bool]]] = [[] for _ in params]
+        static_at: list[list[PddlLiteral]] = [[] for _ in params]
         static_now = []
         for atom, positive in literals:
-            if atom.predicate.name in fluent_preds:
+            if atom[0] in fluent_preds:
                 continue
-            idx = [position[t.symbol] for t in atom.subterms if isinstance(t, Variable)]
+            idx = [position[t] for t in atom[1] if t in position]
             (static_at[max(idx)] if idx else static_now).append((atom, positive))
-        if any((_atom_key(a, {}) in init_atoms) != pos for a, pos in static_now):
+        if any((atom_key(a, {}) in init_atoms) != pos for a, pos in static_now):
             continue
-        domains = [[c.symbol for c in constants if lang.is_subtype(c.sort, v.sort)] for v in params]
-        for binding in _bindings(params, domains, static_at, init_atoms):
-            args = tuple(binding[v.symbol] for v in params)
+        domains = [
+            [name for name, sort in problem.objects if domain.is_subtype(sort, vsort)]
+            for _, vsort in action.parameters
+        ]
+        for binding in bindings(params, domains, static_at, init_atoms):
+            args = tuple(binding[v] for v in params)
             raw_ops.append(
                 (
                     f"({' '.join([action.name, *args])})",
                     action.name,
                     args,
-                    [(_atom_key(a, binding), pos) for a, pos in fluent_lits],
-                    [(_atom_key(a, binding), add) for a, add in effects],
+                    [(atom_key(a, binding), pos) for a, pos in fluent_lits],
+                    [(atom_key(a, binding), add) for a, add in action.effect],
                 )
             )
 
-    goal_lits = _literals(problem.goal, "goal")
-    for atom, positive in goal_lits:
-        static = atom.predicate.name not in fluent_preds
-        if static and (_atom_key(atom, {}) in init_atoms) != positive:
-            raise TaskPlanningError(f"the goal needs the static fact {atom} to be {positive}")
-    goal = [(_atom_key(a, {}), pos) for a, pos in goal_lits if a.predicate.name in fluent_preds]
+    for atom, positive in problem.goal:
+        static = atom[0] not in fluent_preds
+        if static and (atom_key(atom, {}) in init_atoms) != positive:
+            raise TaskPlanningError(
+                f"the goal needs the static fact {atom_key(atom, {})} to be {positive}"
+            )
+    goal = [(atom_key(a, {}), pos) for a, pos in problem.goal if a[0] in fluent_preds]
 
     names = {key for _, _, _, pre, eff in raw_ops for key, _ in (*pre, *eff)}
     names |= {key for key, _ in goal}
-    names |= {_atom_key(x, {}) for x in init if x.predicate.name in fluent_preds}
+    names |= {atom_key(x, {}) for x in problem.init if x[0] in fluent_preds}
     fluents = tuple(sorted(names))
     index = {f: i for i, f in enumerate(fluents)}
 
@@ -526,17 +483,23 @@ def _search_lapkt(task: _GroundTask) -> list[int] | None:
     return [by_name[n] for n in names]
 
 
+@functools.lru_cache(maxsize=8)
+def _read_domain(text: str) -> Domain:
+    """A domain text read once per process (it is a constant of the planner)."""
+    return read_domain(text)
+
+
 def _solve(
     problem_text: str, planner: PlannerName, domain: Path | None
 ) -> tuple[_GroundTask, list[int] | None]:
     if planner not in get_args(PlannerName):
         raise ValueError(f"unknown planner {planner!r}; choose one of {get_args(PlannerName)}")
-    from tarski.io import FstripsReader
-
-    reader = FstripsReader(raise_on_error=True, theories=None)
-    # comments cost lexing time (~1.5 ms of ~6 for the shipped, commented domain)
-    reader.parse_domain_string(re.sub(r";[^\n]*", "", (domain or domain_path()).read_text()))
-    task = _ground(reader.parse_instance_string(problem_text))
+    try:
+        task = _ground(
+            _read_domain((domain or domain_path()).read_text()), read_problem(problem_text)
+        )
+    except PddlError as exc:
+        raise TaskPlanningError(str(exc)) from exc
     plan = _search_lapkt(task) if planner == "lapkt-brfs" else _search_bfs(task)
     if plan is not None:
         _check_plan(task, plan, planner)
@@ -594,7 +557,7 @@ def plan_task(situation: Situation, planner: PlannerName = DEFAULT_PLANNER) -> T
 
     Args:
         situation: Boxes, which to remove, and which poses exist.
-        planner: ``"lapkt-brfs"`` (LAPKT, default) or ``"tarski-bfs"`` (the search here).
+        planner: ``"lapkt-brfs"`` (LAPKT, default) or ``"bfs"`` (the search here).
 
     Returns:
         The shortest plan; for one box ``nav(start, grasp) load nav(grasp, drop) unload``

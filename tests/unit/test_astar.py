@@ -95,8 +95,30 @@ def test_the_flood_fill_says_what_the_search_finds() -> None:
         sr, sc, gr, gc = (int(rng.integers(n)) for n in (h, w, h, w))
         if not (free[sr, sc] and free[gr, gc]):
             continue
-        cost, _ = _astar_kernel(free, sr, sc, gr, gc, _MOVES)
+        cost, _ = _astar_kernel(free, sr, sc, gr, gc, _MOVES, 10**9)
         disagree += _connected(free, sr, sc, gr, gc) != np.isfinite(cost)
         unreachable += not np.isfinite(cost)
     assert disagree == 0
     assert unreachable > 20
+
+
+@pytest.mark.parametrize("gap", [True, False])
+def test_a_long_search_gives_the_reference_answer_past_its_connectivity_check(gap: bool) -> None:
+    """A search longer than the flood-fill check point: the same path length as the
+    reference when the wall has a gap, None when it has none."""
+    from namo_cli.geometry.astar import _CONNECTIVITY_CHECK_AFTER
+
+    rng = np.random.default_rng(5)
+    free = rng.random((220, 220)) > 0.15
+    free[:, 110] = False
+    if gap:
+        free[200:203, 110] = True
+    start, goal = (5, 5), (5, 215)
+    free[start] = free[goal] = True
+    assert free.sum() > 2 * _CONNECTIVITY_CHECK_AFTER
+    fast = shortest_path(free, start, goal, 0.1)
+    ref = shortest_path_reference(free, start, goal, 0.1)
+    assert (fast is None) == (ref is None) == (not gap)
+    if gap:
+        assert fast.length_m == pytest.approx(ref.length_m, abs=1e-9)
+        _check_valid(free, fast.cells, start, goal)

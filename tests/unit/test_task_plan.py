@@ -18,7 +18,7 @@ from namo_cli.planning.task import (
     solve_pddl,
 )
 
-PLANNERS = ("lapkt-brfs", "tarski-bfs")
+PLANNERS = ("lapkt-brfs", "bfs")
 
 
 def _removal_steps(box: str, come_from: PoseRef) -> list[PlanStep]:
