@@ -134,14 +134,25 @@ class Belief:
         key = (float(distance_m), bool(edge))
         clear = self._static_clear.get(key)
         if clear is None:
+            clear = self.static_distance_m(edge) > distance_m
+            self._static_clear[key] = clear
+        return clear
+
+    def static_distance_m(self, edge: bool = True) -> np.ndarray:
+        """``(H, W) float`` distance [m] from each cell to the nearest static obstacle cell
+        (or the map's edge when ``edge``): one transform per map, shared by the copies.
+        The static map is known before an episode starts, so the episode computes this
+        while it loads the map, as a costmap inflates its static layer. Do not modify."""
+        key = ("distance", bool(edge))
+        dist = self._static_clear.get(key)
+        if dist is None:
             res = self.spec.resolution_m
             if edge:
                 dist = distance_to_obstacles_m(self.static, res)
             else:
                 dist = distance_transform_edt(~self.static) * res
-            clear = dist > distance_m
-            self._static_clear[key] = clear
-        return clear
+            self._static_clear[key] = dist
+        return dist
 
     def clear_of_boxes(
         self, out: np.ndarray, boxes: Iterable[str], distance_m: float, off_static: bool = False

@@ -160,6 +160,7 @@ class EpisodeRunner:
         record.boxes_initial = {b.name: [b.x_m, b.y_m, b.yaw_rad] for b in scene.boxes}
         record.extra.update({"replans": [], "slips": 0, "load_attempts": 0, "load_failures": 0})
         belief = Belief(self.spec, grid.static, radius, platform.planning_margin_m)
+        belief.static_distance_m()  # part of loading the known map, not of a plan
         self.s = _State(belief, PlanningClock(), record, None, [], 0.0)
         if isinstance(platform.world.companion, Pedestrians):
             self.s.density = DensityEstimate()
