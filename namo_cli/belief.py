@@ -91,12 +91,12 @@ class Belief:
     # (:meth:`with_box`): the static map never changes, and its distance transform is
     # most of a plan's time on a building-sized grid.
     _static_clear: PlanningCache = field(default_factory=PlanningCache, repr=False, compare=False)
-    #: Planning intermediates that recur while deciding: the pull planner's footprint
-    #: spectra (the same box and grasp give the same 32 footprints for every stock pose
-    #: tried, :func:`~namo_cli.planning.motion.plan_pull`) and the symbolic task plans
-    #: (:func:`~namo_cli.removal.types.task_plan_tail`).
+    #: Planning intermediates that recur while deciding: the pull planner's box
+    #: footprints (the same box and grasp give the same 32 footprints for every stock
+    #: pose tried, :func:`~namo_cli.planning.motion.plan_pull`; a few KB each) and the
+    #: symbolic task plans (:func:`~namo_cli.removal.types.task_plan_tail`).
     planning_cache: PlanningCache = field(
-        default_factory=lambda: PlanningCache(max_items=128), repr=False, compare=False
+        default_factory=lambda: PlanningCache(max_items=512), repr=False, compare=False
     )
 
     def box_mask(self, name: str) -> np.ndarray:

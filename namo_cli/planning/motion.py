@@ -19,15 +19,22 @@ planner works in a local window around the box so a plan costs tens of milliseco
 from __future__ import annotations
 
 import math
+from collections.abc import MutableMapping
 from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy.ndimage import distance_transform_edt
 
 from namo_cli.geometry.astar import heap_pop, heap_push
 from namo_cli.geometry.grid import GridSpec, crop_window
-from namo_cli.planning.cspace import FootprintOverlap, compound_half_px, compound_kernel
+from namo_cli.planning.cspace import (
+    FootprintOverlap,
+    clearance_disc,
+    compound_box,
+    compound_disc,
+    compound_half_px,
+    raster_runs,
+)
 from namo_cli.planning.turned_pull import goal_headings
 
 
@@ -149,7 +156,7 @@ def plan_pull(
     end_ok: np.ndarray | None = None,
     clearance_m: float = 0.0,
     stock_yaw_rad: float | None = None,
-    spectra: dict | None = None,
+    cache: MutableMapping | None = None,
 ) -> PullPlan | None:
     """Plan the pull of an attached box to its stock pose.
 
@@ -175,7 +182,7 @@ def plan_pull(
         stock_yaw_rad: The box's yaw at the stock pose [rad] (a turned stock pose,
             :mod:`namo_cli.planning.turned_pull`); None: its own footprint (own yaw, 180
             degrees, quarter turns of a square box).
-        spectra: A cache of the footprints' spectra (e.g. the belief's
+        cache: A cache of the box footprints' runs (e.g. the belief's
             ``planning_cache``): the same plans, faster when a box is tried at several
             stock poses from one grasp.
 
@@ -193,7 +200,7 @@ def plan_pull(
     if clearance_m > 0:
         # Keep the compound footprint this far from obstacles: a box that scrapes a wall
         # is held back by friction while the robot pulls on, and ends off its stock pose.
-        local = distance_transform_edt(~local) * res <= clearance_m
+        local = FootprintOverlap(local).overlaps(clearance_disc(clearance_m, res))
     top, left = centre_rc[0] - size_px // 2, centre_rc[1] - size_px // 2
     lspec = GridSpec(
         (size_px, size_px),
@@ -206,18 +213,25 @@ def plan_pull(
     n_fine = 2 * n_headings
     free_fine = np.empty((n_fine, size_px, size_px), dtype=np.bool_)
     local_obstacles = FootprintOverlap(local)
+    disc_hits: dict[int, np.ndarray] = {}  # by footprint size: the disc never turns
     for q in range(n_fine):
         theta = 2.0 * math.pi * q / n_fine
         c, s = math.cos(theta), math.sin(theta)
         rotated = (c * offset[0] - s * offset[1], s * offset[0] + c * offset[1])
-        params = (rotated, tuple(box_size_m), box_pose[2] + theta, robot_radius_m, res)
-        side = 2 * compound_half_px(rotated, box_size_m, robot_radius_m, res) + 1
-        free_fine[q] = ~local_obstacles.overlaps(
-            make_kernel=lambda params=params: compound_kernel(*params),
-            kernel_shape=(side, side),
-            key=("compound", *params),
-            cache=spectra,
-        )
+        half = compound_half_px(rotated, box_size_m, robot_radius_m, res)
+        disc = disc_hits.get(half)
+        if disc is None:
+            disc = local_obstacles.overlaps(compound_disc(half, robot_radius_m, res))
+            disc_hits[half] = disc
+        box_yaw = box_pose[2] + theta
+        key = ("compound_box_runs", rotated, tuple(box_size_m), box_yaw, half, res)
+        runs = None if cache is None else cache.get(key)
+        if runs is None:
+            runs = raster_runs(compound_box(rotated, box_size_m, box_yaw, half, res))
+            if cache is not None:
+                cache[key] = runs
+        box = local_obstacles.overlaps_runs(runs, (half, half), 2 * half + 1)
+        free_fine[q] = ~(disc | box)
     free = np.ascontiguousarray(free_fine[0::2])
     sweep_free = np.ascontiguousarray(free_fine[1::2])  # between heading k and k+1
 

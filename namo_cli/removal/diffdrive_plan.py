@@ -109,7 +109,7 @@ def plan_realistic_removal(
                 nonholonomic=True,
                 end_ok=end_ok,
                 stock_yaw_rad=stock_yaw_rad,
-                spectra=belief.planning_cache,
+                cache=belief.planning_cache,
             )
             if pull is None:
                 continue
@@ -168,7 +168,7 @@ def replan_pull(
             nonholonomic=True,
             end_ok=end_ok,
             stock_yaw_rad=stock_yaw_rad,
-            spectra=belief.planning_cache,
+            cache=belief.planning_cache,
         )
 
 

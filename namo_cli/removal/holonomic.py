@@ -73,7 +73,7 @@ def plan_box_removal(
                     params.robot.radius_m,
                     clearance_m=clearance,
                     stock_yaw_rad=stock_yaw_rad,
-                    spectra=belief.planning_cache,
+                    cache=belief.planning_cache,
                 )
                 if pull is not None:
                     break

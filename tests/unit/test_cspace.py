@@ -1,9 +1,9 @@
 """The pull planner's configuration-space obstacles are exact.
 
-:class:`~namo_cli.planning.cspace.FootprintOverlap` thresholds float32 FFT correlations
-computed on the smallest alias-free transform; the answer must be the exact boolean
-"does the footprint, centred here, cover an obstacle cell", as an integer correlation
-gives it, and as the planner's earlier full-size ``fftconvolve(..., "same")`` gave it.
+:class:`~namo_cli.planning.cspace.FootprintOverlap` answers "does the footprint, centred
+here, cover an obstacle cell" with boolean logic on packed rows. It must agree with an
+exact integer correlation, with the FFT correlation thresholded at 0.5 that the planner
+used before, and (for the clearance) with a thresholded distance transform.
 """
 
 from __future__ import annotations
@@ -12,10 +12,18 @@ import math
 
 import numpy as np
 import pytest
-from scipy.ndimage import correlate
+from scipy.ndimage import correlate, distance_transform_edt
 from scipy.signal import fftconvolve
 
-from namo_cli.planning.cspace import FootprintOverlap, compound_half_px, compound_kernel
+from namo_cli.planning.cspace import (
+    FootprintOverlap,
+    clearance_disc,
+    compound_box,
+    compound_disc,
+    compound_half_px,
+    compound_kernel,
+    raster_runs,
+)
 
 
 def _exact(obstacles: np.ndarray, kernel: np.ndarray) -> np.ndarray:
@@ -25,72 +33,77 @@ def _exact(obstacles: np.ndarray, kernel: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    ("shape", "k", "density"),
+    ("shape", "kernel_shape", "density", "fill"),
     [
-        ((241, 241), 85, 0.05),  # the 6 m pull window, a large compound footprint
-        ((241, 241), 53, 0.2),
-        ((241, 241), 97, 1.0),  # every cell an obstacle: the largest counts
-        ((120, 120), 35, 0.5),  # the stock search window
-        ((37, 53), 9, 0.3),
-        ((16, 16), 21, 0.1),  # kernel larger than the window
-        ((30, 40), 8, 0.3),  # even sides
+        ((241, 241), (85, 85), 0.05, 0.5),  # the 6 m pull window, a large compound footprint
+        ((241, 241), (53, 53), 0.2, 0.5),
+        ((120, 120), (97, 97), 1.0, 0.5),  # every cell an obstacle
+        ((60, 200), (9, 131), 0.01, 1.0),  # runs longer than two words
+        ((120, 120), (35, 35), 0.5, 0.5),  # the stock search window
+        ((37, 53), (9, 9), 0.3, 0.5),
+        ((16, 16), (21, 21), 0.1, 0.5),  # kernel larger than the window
+        ((30, 40), (8, 8), 0.3, 0.5),  # even sides
+        ((20, 300), (5, 140), 0.05, 0.9),  # wide kernel, wide window
+        ((64, 128), (1, 1), 0.5, 1.0),  # a single cell: the window itself
     ],
 )
 def test_overlaps_equal_an_exact_integer_correlation(
-    shape: tuple[int, int], k: int, density: float
+    shape: tuple[int, int], kernel_shape: tuple[int, int], density: float, fill: float
 ) -> None:
-    rng = np.random.default_rng(sum(shape) * 100 + k)
+    rng = np.random.default_rng(sum(shape) * 100 + kernel_shape[0])
     obstacles = rng.random(shape) < density
-    kernel = rng.random((k, k)) < 0.5
+    kernel = rng.random(kernel_shape) < fill
     ours = FootprintOverlap(obstacles).overlaps(kernel)
     assert ours.shape == shape
     assert np.array_equal(ours, _exact(obstacles, kernel))
 
 
-def test_overlaps_equal_the_planners_former_same_mode_convolution() -> None:
+def test_one_window_many_footprints_of_growing_size() -> None:
+    """The dilated rows grow when a wider footprint or a longer run comes."""
+    rng = np.random.default_rng(9)
+    obstacles = rng.random((100, 130)) < 0.05
+    overlap = FootprintOverlap(obstacles)
+    for k in (5, 41, 11, 101, 3):
+        kernel = rng.random((k, k)) < 0.8
+        assert np.array_equal(overlap.overlaps(kernel), _exact(obstacles, kernel))
+
+
+def test_an_empty_footprint_overlaps_nothing() -> None:
+    overlap = FootprintOverlap(np.ones((10, 10), dtype=bool))
+    assert not overlap.overlaps(np.zeros((5, 5), dtype=bool)).any()
+
+
+def test_raster_runs() -> None:
+    kernel = np.array([[0, 1, 1, 0, 1], [0, 0, 0, 0, 0], [1, 1, 1, 1, 1]], dtype=bool)
+    assert raster_runs(kernel).tolist() == [[0, 1, 2], [0, 4, 4], [2, 0, 4]]
+
+
+def test_the_compound_footprint_is_disc_or_box_and_its_map_the_fft_one() -> None:
     rng = np.random.default_rng(11)
     local = rng.random((241, 241)) < 0.05
     overlap = FootprintOverlap(local)
     for q in range(8):
         theta = 2.0 * math.pi * q / 8
         offset = (0.55 * math.cos(theta), 0.55 * math.sin(theta))
+        half = compound_half_px(offset, (0.6, 0.4), 0.25, 0.025)
         kernel = compound_kernel(offset, (0.6, 0.4), theta, 0.25, 0.025)
-        assert kernel.shape[0] == 2 * compound_half_px(offset, (0.6, 0.4), 0.25, 0.025) + 1
-        hits = fftconvolve(local.astype(np.float32), kernel[::-1, ::-1].astype(np.float32), "same")
-        assert np.array_equal(overlap.overlaps(kernel), hits > 0.5)
+        disc = compound_disc(half, 0.25, 0.025)
+        box = compound_box(offset, (0.6, 0.4), theta, half, 0.025)
+        assert kernel.shape == (2 * half + 1,) * 2
+        assert np.array_equal(kernel, disc | box)
+        fft = fftconvolve(local.astype(np.float32), kernel[::-1, ::-1].astype(np.float32), "same")
+        ours = overlap.overlaps(disc) | overlap.overlaps(box)
+        assert np.array_equal(ours, fft > 0.5)
+        assert np.array_equal(overlap.overlaps(kernel), ours)
 
 
-def test_the_transform_is_smaller_than_same_mode_yet_alias_free() -> None:
-    overlap = FootprintOverlap(np.zeros((241, 241), dtype=bool))
-    assert overlap.transform_shape((85, 85)) == (288, 288)  # same mode: 241 + 84 = 325
-    # An obstacle on the window's last row must not wrap onto its first rows.
-    grid = np.zeros((241, 241), dtype=bool)
-    grid[-1, 120] = True
-    kernel = np.ones((85, 85), dtype=bool)
-    hit = FootprintOverlap(grid).overlaps(kernel)
-    assert hit[-1, 120] and hit[241 - 43, 120] and not hit[241 - 44, 120]
-    assert not hit[:100].any()
-
-
-def test_a_cached_footprint_is_built_once() -> None:
-    rng = np.random.default_rng(3)
-    cache: dict = {}
-    built: list[int] = []
-
-    def make() -> np.ndarray:
-        built.append(1)
-        return compound_kernel((0.5, 0.1), (0.4, 0.4), 0.3, 0.25, 0.025)
-
-    side = 2 * compound_half_px((0.5, 0.1), (0.4, 0.4), 0.25, 0.025) + 1
-    first = FootprintOverlap(rng.random((241, 241)) < 0.1)
-    second = FootprintOverlap(rng.random((241, 241)) < 0.1)
-    a = first.overlaps(make_kernel=make, kernel_shape=(side, side), key="k", cache=cache)
-    b = second.overlaps(make_kernel=make, kernel_shape=(side, side), key="k", cache=cache)
-    assert len(built) == 1
-    assert np.array_equal(a, first.overlaps(make()))
-    assert np.array_equal(b, second.overlaps(make()))
-
-
-def test_a_lazy_footprint_needs_its_shape() -> None:
-    with pytest.raises(ValueError):
-        FootprintOverlap(np.zeros((5, 5), dtype=bool)).overlaps(make_kernel=lambda: None)
+@pytest.mark.parametrize("clearance_m", [0.01, 0.03, 0.05, 0.1, 0.025 * math.sqrt(2)])
+def test_the_clearance_is_the_distance_transforms(clearance_m: float) -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        local = rng.random((60, 70)) < rng.uniform(0.01, 0.4)
+        if not local.any():
+            continue
+        expected = distance_transform_edt(~local) * 0.025 <= clearance_m
+        ours = FootprintOverlap(local).overlaps(clearance_disc(clearance_m, 0.025))
+        assert np.array_equal(ours, expected)

@@ -62,7 +62,7 @@ def test_no_pull_into_a_closed_pocket() -> None:
     assert plan_pull(occ, spec, g[:2], g[2], box, size, (3.5, 2.55), 0.25) is None
 
 
-def test_cached_footprint_spectra_give_the_same_pulls() -> None:
+def test_cached_footprints_give_the_same_pulls() -> None:
     """The belief's footprint cache is filled by one stock pose and read by the next: the
     plans are those made without it, array for array."""
     from namo_cli.belief import PlanningCache
@@ -75,13 +75,13 @@ def test_cached_footprint_spectra_give_the_same_pulls() -> None:
         for clearance in (0.03, 0.0):
             plain = plan_pull(occ, spec, g[:2], g[2], box, size, stock, 0.25, clearance_m=clearance)
             cached = plan_pull(
-                occ, spec, g[:2], g[2], box, size, stock, 0.25, clearance_m=clearance, spectra=cache
+                occ, spec, g[:2], g[2], box, size, stock, 0.25, clearance_m=clearance, cache=cache
             )
             assert (plain is None) == (cached is None)
             if plain is not None:
                 assert np.array_equal(plain.robot_poses, cached.robot_poses)
                 assert np.array_equal(plain.box_poses, cached.box_poses)
-    assert 0 < len(cache) <= 2 * 16  # one spectrum per footprint of the one grasp
+    assert 0 < len(cache) <= 2 * 16  # one entry per box footprint of the one grasp
 
 
 def test_the_planning_cache_is_shared_and_bounded() -> None:
