@@ -773,7 +773,7 @@ def run_episode(
 
 
 def warm_up(params: Params, *, removal: bool = True) -> None:
-    """Load the compiled planners once (numba caches, FFT plans, the PDDL planner).
+    """Load the compiled planners once (numba caches, the PDDL domain).
 
     The first call of a numba function loads (or compiles) its machine code; charging
     that one-off cost to the first episode's planning time would be dishonest about

@@ -7,13 +7,13 @@ compound footprint on a lattice of ``(heading, row, col)`` states around the box
 * translations to the 8 neighbouring cells (cost: the step length),
 * rotations by one heading step about the robot's centre (cost: the arc the box centre
   travels), checked also at the half step so the swept area is covered;
-* the configuration-space obstacle of each heading is one FFT correlation of the
-  obstacle grid with the compound's footprint.
+* the configuration-space obstacle of each heading is where the compound's footprint
+  overlaps the obstacle grid (:mod:`.cspace`: exact, on packed rows).
 
 The goal is the box centre at the stock pose with the box's footprint as proposed, i.e.
 the box turned by a multiple of its symmetry angle (90 degrees for a square box, 180
 otherwise), or at the stock yaw a turned pose asks for (:mod:`.turned_pull`). The
-planner works in a local window around the box so a plan costs tens of milliseconds.
+planner works in a local window around the box so a plan costs about ten milliseconds.
 """
 
 from __future__ import annotations

@@ -89,3 +89,33 @@ def test_visibility_map_400(benchmark) -> None:
     visibility_map(static, box, box, spec, 2.0, 5.0)
     seen = benchmark(visibility_map, static, box, box, spec, 2.0, 5.0, 360, 5.0)
     assert seen[box].all()
+
+
+def test_astar_800_no_path(benchmark) -> None:
+    """A search that finds no path: the flood-fill check ends it after 16384 expansions
+    instead of exhausting the start's component."""
+    spec, static = _office(800)
+    free = ~inflate(static, 0.25, RES)
+    free[:, 400] = False  # a wall with no door
+    start, goal = spec.world_to_cell(0.8, 0.8), spec.world_to_cell(19.2, 19.2)
+    free[start], free[goal] = True, True
+    assert shortest_path(free, start, goal, RES) is None
+    assert benchmark(shortest_path, free, start, goal, RES) is None
+
+
+def test_pull_plan_6m_window(benchmark) -> None:
+    """One pull plan (32 footprint overlaps on the 6 m window, then the lattice A*)."""
+    from namo_cli.planning.motion import grasp_pose, plan_pull
+
+    spec, static = _office(400)
+    box, size = (5.0, 5.0, 0.3), (0.5, 0.4)
+    static &= ~rasterize_rectangle(spec, box[:2], (1.6, 1.6), 0.0)  # room around the box
+    grasp = grasp_pose(box, size, (4.0, 5.0), 0.25, 0.05)
+
+    def plan():
+        return plan_pull(
+            static, spec, grasp[:2], grasp[2], box, size, (5.0, 6.2), 0.25, clearance_m=0.03
+        )
+
+    assert plan() is not None
+    assert benchmark(plan) is not None
