@@ -48,3 +48,22 @@ def test_copies_share_the_inflated_static_map_and_not_the_boxes() -> None:
     assert not np.array_equal(trial.free(["b"]), before)
     assert np.array_equal(belief.free([]), before)
     assert trial._static_clear is belief._static_clear
+
+
+def test_one_distance_transform_serves_every_clearance() -> None:
+    """Every threshold of :meth:`Belief.static_clear` derives from one distance map per
+    edge rule, shared by the copies; each equals its own transform."""
+    from scipy.ndimage import distance_transform_edt
+
+    rng = np.random.default_rng(2)
+    spec = GridSpec((90, 120), 0.025, 0.0, 0.0)
+    static = rng.random(spec.shape) < 0.02
+    belief = Belief(spec, static, 0.25, 0.03)
+    dist = belief.static_distance_m()
+    assert belief.static_distance_m() is dist
+    assert belief.with_box(KnownBox("b", (1.0, 1.0, 0.0), (0.4, 0.4))).static_distance_m() is dist
+    for d in (0.1, 0.28, 0.32):
+        expected = distance_to_obstacles_m(static, spec.resolution_m) > d
+        assert np.array_equal(belief.static_clear(d), expected)
+        off_edge = distance_transform_edt(~static) * spec.resolution_m > d
+        assert np.array_equal(belief.static_clear(d, edge=False), off_edge)
