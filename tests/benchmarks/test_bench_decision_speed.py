@@ -72,3 +72,15 @@ def test_stock_env_steps(benchmark) -> None:
                 env.reset()
 
     benchmark(run)
+
+
+@pytest.mark.parametrize("planner", ["lapkt-brfs", "bfs"])
+def test_task_plan_one_box(benchmark, planner: str) -> None:
+    """A removal's symbolic plan: write the PDDL, read it, ground, search (~3 ms with
+    LAPKT, ~2 ms with the search here; tarski's parser alone took ~20 ms)."""
+    from namo_cli.planning.task import _lapkt_available, plan_removal
+
+    if planner == "lapkt-brfs" and not _lapkt_available():
+        pytest.skip("LAPKT is not installed")
+    plan = benchmark(plan_removal, ["box_0"], resume=True, planner=planner)
+    assert plan.names == ("nav", "load", "nav", "unload", "nav")
