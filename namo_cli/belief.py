@@ -87,9 +87,9 @@ class Belief:
     margin_m: float = 0.03
     boxes: dict[str, KnownBox] = field(default_factory=dict)
     avoid: set[str] = field(default_factory=set)
-    # Cells far from the static map, by distance and edge rule, shared with the copies
-    # (:meth:`with_box`): the static map never changes, and its distance transform is
-    # most of a plan's time on a building-sized grid.
+    # The static map's distance transform (by edge rule) and the cells far from it (by
+    # distance), shared with the copies (:meth:`with_box`): the static map never
+    # changes, and the transform is most of a plan's time on a building-sized grid.
     _static_clear: PlanningCache = field(default_factory=PlanningCache, repr=False, compare=False)
     #: Planning intermediates that recur while deciding: the pull planner's box
     #: footprints (the same box and grasp give the same 32 footprints for every stock

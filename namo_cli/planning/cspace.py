@@ -201,16 +201,9 @@ class FootprintOverlap:
     def _dilations(self, pad: int, width: int, max_len: int) -> np.ndarray:
         """The dilated rows for footprints up to ``width`` cells wide, anchored up to
         ``pad`` cells from their left edge, with runs up to ``max_len`` cells."""
-        if (
-            self._dilated is None
-            or pad > self._pad
-            or width > self._width
-            or max_len >= self._dilated.shape[0]
-        ):
-            pad, width = max(pad, self._pad), max(width, self._width)
-            max_len = max(
-                max_len, 1, self._dilated.shape[0] - 1 if self._dilated is not None else 1
-            )
+        have = 0 if self._dilated is None else self._dilated.shape[0] - 1
+        if max_len > have or pad > self._pad or width > self._width:
+            pad, width, max_len = max(pad, self._pad), max(width, self._width), max(max_len, have)
             # Bits: the pad, the window, the footprint's width and a word of reads.
             n_words = (pad + self.shape[1] + width + 64) // 64 + 1
             bits = _pack_rows(self._window, pad, n_words)

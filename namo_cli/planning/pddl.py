@@ -1,5 +1,5 @@
 """A reader for the PDDL the task planner uses: STRIPS with typing and negative
-preconditions, read into plain tuples, and grounded into the operators both searches run.
+preconditions, read into plain tuples (:mod:`namo_cli.planning.task` grounds them).
 
 tarski's ANTLR parser took ~20 ms of a ~24 ms task plan to read the 40-line domain and
 the problem (the domain cannot be parsed once and reused: a tarski language can be
@@ -12,7 +12,7 @@ tarski's parse, operator for operator, over every situation shape the planner me
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 #: An atom: predicate name and arguments (``?x`` variables or object names).
@@ -172,32 +172,3 @@ def read_problem(text: str) -> Problem:
         tuple(_atom(a) for a in sections.get(":init", [])),
         _literals(goal[0] if goal else [], "goal"),
     )
-
-
-def atom_key(atom: Atom, binding: dict[str, str]) -> str:
-    """The ground atom's name, e.g. ``(at start)``."""
-    pred, args = atom
-    return f"({' '.join([pred, *(binding.get(a, a) for a in args)])})"
-
-
-def bindings(
-    params: Sequence[str],
-    domains: Sequence[Sequence[str]],
-    static_at: Sequence[Sequence[Literal]],
-    init_atoms: set[str],
-) -> Iterator[dict[str, str]]:
-    """Parameter bindings, the last parameter varying fastest; static literals prune as
-    soon as their last variable is bound."""
-    binding: dict[str, str] = {}
-
-    def extend(k: int) -> Iterator[dict[str, str]]:
-        if k == len(params):
-            yield dict(binding)
-            return
-        for value in domains[k]:
-            binding[params[k]] = value
-            if all((atom_key(a, binding) in init_atoms) == pos for a, pos in static_at[k]):
-                yield from extend(k + 1)
-        binding.pop(params[k], None)
-
-    yield from extend(0)

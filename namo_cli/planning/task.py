@@ -46,15 +46,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, get_args
 
-from namo_cli.planning.pddl import (
-    Domain,
-    PddlError,
-    Problem,
-    atom_key,
-    bindings,
-    read_domain,
-    read_problem,
-)
+from namo_cli.planning.pddl import Atom as PddlAtom
+from namo_cli.planning.pddl import Domain, PddlError, Problem, read_domain, read_problem
 from namo_cli.planning.pddl import Literal as PddlLiteral
 
 PlannerName = Literal["lapkt-brfs", "bfs"]
@@ -278,6 +271,35 @@ class _GroundTask:
     goal_neg: tuple[int, ...]
 
 
+def _atom_key(atom: PddlAtom, binding: dict[str, str]) -> str:
+    """The ground atom's name, e.g. ``(at start)``."""
+    pred, args = atom
+    return f"({' '.join([pred, *(binding.get(a, a) for a in args)])})"
+
+
+def _bindings(
+    params: Sequence[str],
+    domains: Sequence[Sequence[str]],
+    static_at: Sequence[Sequence[PddlLiteral]],
+    init_atoms: set[str],
+) -> Iterator[dict[str, str]]:
+    """Parameter bindings, the last parameter varying fastest; static literals prune as
+    soon as their last variable is bound."""
+    binding: dict[str, str] = {}
+
+    def extend(k: int) -> Iterator[dict[str, str]]:
+        if k == len(params):
+            yield dict(binding)
+            return
+        for value in domains[k]:
+            binding[params[k]] = value
+            if all((_atom_key(a, binding) in init_atoms) == pos for a, pos in static_at[k]):
+                yield from extend(k + 1)
+        binding.pop(params[k], None)
+
+    yield from extend(0)
+
+
 def _ground(domain: Domain, problem: Problem) -> _GroundTask:
     """Ground every action over the typed objects; static literals are checked here.
 
@@ -286,7 +308,7 @@ def _ground(domain: Domain, problem: Problem) -> _GroundTask:
     """
     actions = domain.actions
     fluent_preds = {atom[0] for a in actions for atom, _ in a.effect}
-    init_atoms = {atom_key(x, {}) for x in problem.init}
+    init_atoms = {_atom_key(x, {}) for x in problem.init}
 
     raw_ops = []
     for action in actions:
@@ -306,35 +328,35 @@ def _ground(domain: Domain, problem: Problem) -> _GroundTask:
                 continue
             idx = [position[t] for t in atom[1] if t in position]
             (static_at[max(idx)] if idx else static_now).append((atom, positive))
-        if any((atom_key(a, {}) in init_atoms) != pos for a, pos in static_now):
+        if any((_atom_key(a, {}) in init_atoms) != pos for a, pos in static_now):
             continue
         domains = [
             [name for name, sort in problem.objects if domain.is_subtype(sort, vsort)]
             for _, vsort in action.parameters
         ]
-        for binding in bindings(params, domains, static_at, init_atoms):
+        for binding in _bindings(params, domains, static_at, init_atoms):
             args = tuple(binding[v] for v in params)
             raw_ops.append(
                 (
                     f"({' '.join([action.name, *args])})",
                     action.name,
                     args,
-                    [(atom_key(a, binding), pos) for a, pos in fluent_lits],
-                    [(atom_key(a, binding), add) for a, add in action.effect],
+                    [(_atom_key(a, binding), pos) for a, pos in fluent_lits],
+                    [(_atom_key(a, binding), add) for a, add in action.effect],
                 )
             )
 
     for atom, positive in problem.goal:
         static = atom[0] not in fluent_preds
-        if static and (atom_key(atom, {}) in init_atoms) != positive:
+        if static and (_atom_key(atom, {}) in init_atoms) != positive:
             raise TaskPlanningError(
-                f"the goal needs the static fact {atom_key(atom, {})} to be {positive}"
+                f"the goal needs the static fact {_atom_key(atom, {})} to be {positive}"
             )
-    goal = [(atom_key(a, {}), pos) for a, pos in problem.goal if a[0] in fluent_preds]
+    goal = [(_atom_key(a, {}), pos) for a, pos in problem.goal if a[0] in fluent_preds]
 
     names = {key for _, _, _, pre, eff in raw_ops for key, _ in (*pre, *eff)}
     names |= {key for key, _ in goal}
-    names |= {atom_key(x, {}) for x in problem.init if x[0] in fluent_preds}
+    names |= {_atom_key(x, {}) for x in problem.init if x[0] in fluent_preds}
     fluents = tuple(sorted(names))
     index = {f: i for i, f in enumerate(fluents)}
 

@@ -9,6 +9,7 @@ with ``success=False`` and its reason: the episode reports it, never hides it.
 
 from __future__ import annotations
 
+from collections.abc import MutableMapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -78,7 +79,7 @@ def task_plan_tail(
     reachable: bool,
     pulled: bool,
     clock: PlanningClock,
-    cache: dict | None = None,
+    cache: MutableMapping | None = None,
 ) -> TaskPlan | str:
     """The task plan once motion planning has run, or why none exists (timed as ``task_plan``).
 
