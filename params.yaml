@@ -47,6 +47,7 @@ stock:                        # stock-region proposal (III-B)
   proposer: search            # what the strategies use: search | sampling | rl
   social: true                # w scost
   search_window_px: 120       # the baselines' window: the RL policy's reach (30 x 2 px) around the box
+  dead_end_window_px: 320     # no detour, no stock pose in reach: search again this wide (0: fail)
   social_weight_m: 1.0
   sampling_n: 50
   rl_config: improved         # the trained configuration `rl` loads: paper | improved

@@ -40,9 +40,14 @@ from namo_cli.scenes.scenarios import draw_start_goal, episode_rng
 from namo_cli.scenes.scene import Scene
 from namo_cli.sim.lidar import LidarScan, detect_boxes
 from namo_cli.sim.world import World
-from namo_cli.stock.known_space import KnownSpaceSearch, StockWatch
+from namo_cli.stock.known_space import KnownSpaceSearch, StockWatch, unseen_parts
 from namo_cli.stock.proposers import StockProposer
-from namo_cli.strategies import Strategy, StrategyContext
+from namo_cli.strategies import (
+    DEAD_END_PART,
+    Strategy,
+    StrategyContext,
+    propose_dead_end_stock,
+)
 from namo_cli.timing import PlanningClock
 
 #: Decisions per episode after which it fails (a strategy that keeps re-deciding).
@@ -240,6 +245,7 @@ class EpisodeRunner:
             scan=self._last_scan,
             people_delay_s=self._people_delay(),
             pulled_open=p.stock.in_view_test == "pulled_open",
+            dead_end_window_px=p.stock.dead_end_window_px,
         )
 
     def _people_delay(self) -> Any:
@@ -394,10 +400,19 @@ class EpisodeRunner:
             entry["stock_unseen"] = asdict(decision.stock.unseen)
         s.record.decisions.append(entry)
         if decision.action == "fail":
-            if decision.failure is Failure.NO_DETOUR_NO_STOCK and self._reconsider_bypassed(
-                name, detection.robot_xy_m, entry
-            ):
-                return
+            if decision.failure is Failure.NO_DETOUR_NO_STOCK:
+                if self._reconsider_bypassed(name, detection.robot_xy_m, entry):
+                    return
+                # Nothing to take back: the box must go farther than the proposer looks.
+                stock = propose_dead_end_stock(detection, self.context)
+                if stock is not None:
+                    entry["fallback"] = "dead end: a stock pose farther away"
+                    parts = {**unseen_parts(stock), DEAD_END_PART: 1.0}
+                    farther = Decision(
+                        "remove", "dead end: removal farther", stock=stock, parts=parts
+                    )
+                    self.apply(detection, farther)
+                    return
             self._finish(False, decision.failure or Failure.NO_DETOUR_NO_STOCK, decision.reason)
             return
         if decision.action == "bypass":

@@ -142,6 +142,13 @@ class StockParams:
     search_window_px: int = _p(
         120, "side of the window the search and sampling baselines cover [px]", ge=16
     )
+    dead_end_window_px: int = _p(
+        320,
+        "a dead end (no detour, no stock pose in the proposer's window) searches again, "
+        "visible then known space, in a window this wide [px]; 0: no second search "
+        "(namo_cli.strategies.propose_dead_end_stock)",
+        ge=0,
+    )
     social_weight_m: float = _p(
         1.0,
         "search/sampling w scost: metres of displacement one unit of social cost is worth",

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
@@ -46,6 +46,7 @@ from namo_cli.stock.known_space import (
     clear_space,
     excluding,
     exclusion_radius_m,
+    search_like,
     unseen_parts,
 )
 from namo_cli.stock.proposers import StockProposal, StockProposer
@@ -90,6 +91,9 @@ class StrategyContext:
             and the way stays open from where the pull ends
             (:class:`~namo_cli.stock.pulled_open.PulledOpen`; needs ``plan_removal``);
             False: the way-open test from the translated drop-off only.
+        dead_end_window_px: At a dead end (no detour, no stock pose in the proposer's
+            window) the stock searches run again in a window this wide [px]
+            (:func:`propose_dead_end_stock`); 0: the episode's dead end stands.
     """
 
     belief: Belief
@@ -106,6 +110,7 @@ class StrategyContext:
     scan: Scan | None = None
     people_delay_s: Callable[[float], float] | None = None
     pulled_open: bool = False
+    dead_end_window_px: int = 0
 
     def time_along_s(self, path: GridPath | None, yaw_rad: float | None = None) -> float:
         """Time to follow ``path`` [s] from heading ``yaw_rad`` (the robot's own when
@@ -144,10 +149,13 @@ def way_open_test(detection: Detection, ctx: StrategyContext) -> WayOpenTest:
     return WayOpenTest(ctx.belief, detection.box, detection.goal_xy_m, drop_off)
 
 
-def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal | None:
+def propose_stock(
+    detection: Detection, ctx: StrategyContext, flush_ok: bool = True
+) -> StockProposal | None:
     """The configured proposer's stock pose for the detected box (timed): the best one that
     keeps the way open (:func:`way_open_test`), and with ``ctx.pulled_open`` whose removal
-    can be planned and leaves the way open from where its pull ends.
+    can be planned and leaves the way open from where its pull ends (``flush_ok``: also
+    by a flush pull, one that keeps no clearance from the walls).
 
     When it finds none and ``ctx.known_space`` is set, the best such pose in known free
     space out of view, marked ``unseen`` (:mod:`namo_cli.stock.known_space`). Poses
@@ -168,7 +176,12 @@ def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal |
             # The drop-off the way-open test assumes is 0.15-0.67 m from where the pull
             # really ends; a robot left in a pocket the box plugs needs the real end.
             in_view = PulledOpen(
-                accept, ctx.plan_removal, ctx.belief, detection.box, detection.goal_xy_m
+                accept,
+                ctx.plan_removal,
+                ctx.belief,
+                detection.box,
+                detection.goal_xy_m,
+                flush_ok=flush_ok,
             )
         stock = ctx.proposer.propose(situation, in_view)
         if stock is None and ctx.known_space is not None:
@@ -186,6 +199,48 @@ def propose_stock(detection: Detection, ctx: StrategyContext) -> StockProposal |
     if nested_s:
         clock.components["stock_proposal"] -= nested_s
     return stock
+
+
+#: The decision's record of a stock pose the dead-end search found.
+DEAD_END_PART = "stock_dead_end"
+
+
+def propose_dead_end_stock(detection: Detection, ctx: StrategyContext) -> StockProposal | None:
+    """The last resort of a dead end: no detour exists and no stock pose was accepted in
+    the proposer's window, so the box must go farther (back along a corridor to the room
+    the robot came from, say). The searches of :func:`propose_stock` run again, the
+    brute-force search in a window of ``ctx.dead_end_window_px``, with the same tests
+    (the way stays open from where the pull ends), the same score (distance + social
+    weight x social cost) and the same acceptance budget; the RL policy, trained on its
+    own reach, is not asked. The window's default, 320 px (8 m at 0.025 m/px), reaches
+    poses up to 4 m from the box, as far as the pull planner's 6 m window, centred
+    between box and pose, holds a pull. A pose
+    reached by a pull that keeps its clearance from the walls goes first: the nearest
+    pose is often in the corner of the room at the corridor's mouth, where a flush pull
+    scrapes a wall and sticks (measured on the ``room_behind`` family).
+
+    The episode asks it (:meth:`~namo_cli.episode.EpisodeRunner.apply`) only where it
+    would otherwise end with ``no_detour_no_stock``: after a strategy found neither a
+    detour nor a stock pose and no earlier bypass can be taken back. So it changes no
+    episode that succeeded without it. The removal's decision records
+    :data:`DEAD_END_PART` = 1 in its parts.
+
+    Returns:
+        The pose, or ``None`` when the wider window has none either (or the search is off).
+    """
+    window = ctx.dead_end_window_px
+    if window <= 0:
+        return None
+    search = search_like(ctx.proposer, window)
+    known = ctx.known_space
+    if known is not None:
+        known = replace(known, search=search)
+    wide = replace(ctx, proposer=search, known_space=known)
+    for flush_ok in (False, True):
+        stock = propose_stock(detection, wide, flush_ok)
+        if stock is not None:
+            return stock
+    return None
 
 
 def stock_situation(detection: Detection, ctx: StrategyContext) -> StockSituation:

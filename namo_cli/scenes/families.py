@@ -196,6 +196,31 @@ class CorridorAlcoveConfig(FamilyConfig):
 
 
 @dataclass(frozen=True)
+class RoomBehindConfig(FamilyConfig):
+    """A corridor with no detour and no room for the box anywhere near it: the only stock
+    space is the room the robot comes from, out of the proposer's reach.
+
+    Attributes:
+        corridor_width_m: Corridor width range [m]; below a box side plus the
+            planner's width (0.4 + 2 x 0.28 m), so no pose in the corridor leaves it open.
+        corridor_length_m: Corridor length between the end rooms [m].
+        room_size_m: Side of the start and goal rooms [m].
+        box_from_start_m: Box centre this far into the corridor [m]: beyond the
+            proposer's reach (``stock_reach_m``) from the start room, within a dead-end
+            search's (``stock.dead_end_window_px``: 4 m at 0.025 m/px).
+        box_size_m: Box sides [m].
+        box_yaw_max_rad: Box yaw off the corridor axis [rad].
+    """
+
+    corridor_width_m: Range = (0.85, 0.95)
+    corridor_length_m: Range = (4.5, 6.0)
+    room_size_m: Range = (1.6, 2.2)
+    box_from_start_m: Range = (1.6, 3.0)
+    box_size_m: Range = (0.4, 0.5)
+    box_yaw_max_rad: float = 0.15
+
+
+@dataclass(frozen=True)
 class StoolsConfig(FamilyConfig):
     """Issue 13: a hall with many small movables scattered, some on the path.
 
@@ -1133,6 +1158,68 @@ def corridor_alcove(
     raise SceneError(f"family 'corridor_alcove': no valid layout in {cfg.max_attempts} attempts")
 
 
+def room_behind(
+    rng: np.random.Generator, config: RoomBehindConfig | None = None, name: str = "room_behind"
+) -> Scene:
+    """A corridor between two rooms blocked by a box, with no detour and no stock space
+    within the proposer's reach: the box must go back to the start room.
+
+    Args:
+        rng: The only source of randomness.
+        config: Family parameters (defaults: :class:`RoomBehindConfig`).
+        name: Scene name.
+
+    Returns:
+        A ``procedural`` scene; ``properties`` hold ``corridor_width_m``,
+        ``box_from_start_m`` (box centre to the corridor's mouth), ``shortest_m``,
+        ``detour_ratio`` (inf), ``sight_m`` and ``corridor_probe``.
+
+    Raises:
+        SceneError: No draw met the checks.
+    """
+    cfg = config or RoomBehindConfig()
+    for _attempt in range(cfg.max_attempts):
+        width = _q(_u(rng, cfg.corridor_width_m))
+        su, sv = round(_u(rng, cfg.box_size_m), 3), round(_u(rng, cfg.box_size_m), 3)
+        yaw = round(_u(rng, (-cfg.box_yaw_max_rad, cfg.box_yaw_max_rad)), 3)
+        ext_u, ext_v = _box_extent(su, sv, yaw)
+        ub = round(_u(rng, cfg.box_from_start_m), 3)
+        length = _q(max(_u(rng, cfg.corridor_length_m), ub + ext_u / 2 + 1.0))
+        slack = max((width - ext_v) / 2 - 0.04, 0.0)
+        vb = round(width / 2 + _u(rng, (-slack / 2, slack / 2)), 3)
+        sk = _Sketch(boxes=[(ub, vb, su, sv, yaw)])
+        rooms = []
+        for side in (0, 1):
+            ru, rv = _q(_u(rng, cfg.room_size_m)), _q(_u(rng, cfg.room_size_m))
+            v0 = _q(_u(rng, (width - rv, 0.0)))
+            rooms.append(
+                (-ru, v0, 0.0, v0 + rv) if side == 0 else (length, v0, length + ru, v0 + rv)
+            )
+        sk.free = [*rooms, (0.0, 0.0, length, width)]
+        sk.start, sk.goal = _region(rng, rooms[0]), _region(rng, rooms[1])
+        scene, frame = _realise(sk, int(rng.integers(8)), name)
+        view = _view(scene, cfg)
+        checks = _first_box_checks(view)
+        if checks is None or not _valid(view):
+            continue
+        if math.isfinite(view.length_with(view.grid.box_masks[0])):
+            continue
+        props = {
+            "corridor_width_m": width,
+            "box_from_start_m": ub,
+            "shortest_m": _num(view.shortest_m),
+            "detour_ratio": math.inf,
+            "sight_m": _num(checks[1]),
+            "corridor_probe": _world(frame, (0.0, 0.0, ub - ext_u, width)),
+        }
+        description = (
+            f"Dead end: a {width:.2f} m corridor blocked by a box {ub:.1f} m in, no detour; "
+            "the only stock space is the start room behind the robot."
+        )
+        return replace(scene, description=description, properties=props)
+    raise SceneError(f"family 'room_behind': no valid layout in {cfg.max_attempts} attempts")
+
+
 def _visible_fraction(view: _View, area: np.ndarray, viewer: int) -> float:
     """Share of ``area``'s cells in line of sight from static-path cell ``viewer``."""
     assert view.path is not None
@@ -1315,6 +1402,7 @@ FAMILIES: dict[str, tuple[FamilyGenerator, type[FamilyConfig]]] = {
     "borderline": (borderline, BorderlineConfig),
     "doorways": (doorways, DoorwaysConfig),
     "corridor_alcove": (corridor_alcove, CorridorAlcoveConfig),
+    "room_behind": (room_behind, RoomBehindConfig),
     "stools": (stools, StoolsConfig),
 }
 
@@ -1324,6 +1412,7 @@ DEFAULT_SET_SIZE: dict[str, int] = {
     "borderline": 200,
     "doorways": 50,
     "corridor_alcove": 20,
+    "room_behind": 20,
     "stools": 50,
 }
 

@@ -211,13 +211,7 @@ class KnownSpaceSearch:
     ) -> KnownSpaceSearch:
         """The fallback with ``proposer``'s reach: its window, social weight and budget
         (an RL proposer's are its search fallback's)."""
-        source = getattr(proposer, "fallback", proposer)
-        search = SearchProposer(
-            window_px=int(getattr(source, "window_px", SearchProposer.window_px)),
-            social_weight_m=float(getattr(source, "social_weight_m", 0.0)),
-            accept_budget=getattr(source, "accept_budget", None) or AcceptBudget(),
-        )
-        return cls(search, occupied_p, revisit_s, clearance_m)
+        return cls(search_like(proposer), occupied_p, revisit_s, clearance_m)
 
     def penalty_s(self, share: float) -> float:
         """The expected time the risk of an unseen movable costs [s] (module docstring)."""
@@ -303,6 +297,20 @@ class KnownSpaceSearch:
             if stock is not None:
                 return stock
         return None
+
+
+def search_like(proposer: StockProposer, window_px: int | None = None) -> SearchProposer:
+    """The brute-force search with ``proposer``'s social weight and acceptance budget (an
+    RL proposer's are its search fallback's), in ``window_px`` [px] (its own window when
+    None)."""
+    source = getattr(proposer, "fallback", proposer)
+    if window_px is None:
+        window_px = int(getattr(source, "window_px", SearchProposer.window_px))
+    return SearchProposer(
+        window_px=window_px,
+        social_weight_m=float(getattr(source, "social_weight_m", 0.0)),
+        accept_budget=getattr(source, "accept_budget", None) or AcceptBudget(),
+    )
 
 
 def unseen_parts(stock: StockProposal | None) -> dict[str, float]:

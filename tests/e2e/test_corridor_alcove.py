@@ -18,7 +18,7 @@ from namo_cli.platforms.simple import SimplePlatform
 from namo_cli.scenes.registry import resolve_scene
 from namo_cli.scenes.scene import MovableBox, Scene
 from namo_cli.stock import make_proposer
-from namo_cli.strategies import RemovalStrategy
+from namo_cli.strategies import DEAD_END_PART, RemovalStrategy
 
 #: A development layout of the family (another seed than the benchmark set's).
 LAYOUT = "corridor_alcove_s9_000"
@@ -54,13 +54,20 @@ def test_the_box_goes_to_the_alcove_out_of_view(strategy: object) -> None:
 
 
 def test_a_box_seen_in_the_alcove_makes_the_robot_decide_again() -> None:
-    rec = episode(with_box_in_alcove(resolve_scene(LAYOUT), 0.75, 0.8))
+    scene = with_box_in_alcove(resolve_scene(LAYOUT), 0.75, 0.8)
+    rec = episode(scene)
     first = rec.decisions[0]
     assert first["action"] == "remove" and "stock_unseen" in first
     assert first["revisit"].startswith("stock pose taken")
     assert len(rec.decisions) >= 2 and rec.decisions[1]["box"] == "box1"
     assert rec.failure_reason != "removal_failed"  # decided again, not failed
-    assert rec.removals == []  # nothing was pulled into the taken alcove
+    # Nothing was pulled into the taken alcove: with no other room in reach, the
+    # dead-end search moves the box farther (to an end room).
+    x0, y0, x1, y1 = scene.properties["alcove"]
+    for removal in rec.removals:
+        fx, fy, _ = removal["box_final"]
+        assert not (x0 - 0.1 < fx < x1 + 0.1 and y0 - 0.1 < fy < y1 + 0.1)
+    assert rec.success and rec.decisions[-1]["estimate_parts"][DEAD_END_PART] == 1.0
 
 
 def test_an_unreachable_alcove_makes_the_robot_decide_again(monkeypatch) -> None:

@@ -34,7 +34,7 @@ from namo_cli.scenes.scene import Rect, Scene, scene_from_dict
 R, CLEAR, RES = 0.25, 0.03, 0.025
 DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml when present: 10x faster
 LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-N = {"borderline": 30, "doorways": 30, "corridor_alcove": 20, "stools": 30}
+N = {"borderline": 30, "doorways": 30, "corridor_alcove": 20, "room_behind": 20, "stools": 30}
 
 
 @pytest.fixture(scope="module")
@@ -270,6 +270,42 @@ def test_corridor_alcove_config_shapes_the_layout() -> None:
     assert sorted(Rect(*scene.properties["alcove"]).size) == pytest.approx([0.8, 1.2])
     with pytest.raises(SceneError, match="cross-section"):
         family_scene("corridor_alcove", 0, config=CorridorAlcoveConfig(alcove_offset_m=0.4))
+
+
+# --------------------------------------------------------------------------- room behind
+
+
+def test_room_behind_has_room_for_the_box_only_beyond_the_proposers_reach(sets, planners) -> None:
+    for scene in sets["room_behind"][:5]:
+        planner = planners[scene.name]
+        box = scene.boxes[0]
+        side = max(box.size_x_m, box.size_y_m)
+        assert planner.length_with(planner.grid.box_masks[0]) == math.inf, scene.name
+        width = scene.properties["corridor_width_m"]
+        probe = Rect(*scene.properties["corridor_probe"]).center
+        assert abs(planner.free_run_m(*probe) - width) < 1e-6
+        # No pose in the corridor leaves the planner's width beside the box.
+        assert width < min(box.size_x_m, box.size_y_m) + 2 * (R + CLEAR)
+        assert 1.6 <= scene.properties["box_from_start_m"] <= 3.0
+        near, far = [], []
+        for cell in np.argwhere(~planner.grid.static)[::5]:
+            x, y = planner.spec.cell_to_world(*cell)
+            d = math.hypot(x - box.x_m, y - box.y_m)
+            h = side / 2
+            if (
+                d < 0.5
+                or d > 4.0
+                or scene.start_region.intersects(Rect(x - h, y - h, x + h, y + h))
+            ):
+                continue
+            if not (planner.square(x, y, side) & planner.grid.static).any():
+                (near if d <= 1.5 else far).append((x, y))
+        assert len(near) >= 4
+        for x, y in near[:: max(len(near) // 4, 1)][:4]:
+            assert planner.length_with(planner.square(x, y, side)) == math.inf, (scene.name, x, y)
+        assert any(
+            planner.length_with(planner.square(x, y, side)) < math.inf for x, y in far[::3]
+        ), scene.name
 
 
 # --------------------------------------------------------------------------- doorways
