@@ -611,6 +611,13 @@ class PeopleParams:
         ge=0,
     )
     yield_speed_mps: float = _p(0.2, "speed of backing away [m/s]", gt=0)
+    stuck_replans: int = _p(
+        3,
+        "simple tier, people walking: re-plans from where the robot is after people left it "
+        "stuck (the holonomic base is never stuck otherwise; the realistic tier's are "
+        "realistic.max_replans)",
+        ge=0,
+    )
     delay_k_s_m: float = _p(
         6.5,
         "the decision's expected delay among people: k x measured density [1/m^2] x "

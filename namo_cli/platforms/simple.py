@@ -54,7 +54,10 @@ class SimplePlatform:
         world = World.from_scene(
             scene, params.robot, params.sim, gui, start_pose=(*start_xy_m, 0.0)
         )
-        return cls(params, world)
+        # Only people can leave the exact holonomic base stuck: then it re-plans from
+        # where it stands, as the realistic platform does.
+        replans = params.people.stuck_replans if params.people.level != "none" else 0
+        return cls(params, world, recovery=Recovery(replans, redecide_misplaced=True))
 
     def pose(self) -> tuple[float, float, float]:
         assert self.world.robot is not None

@@ -13,6 +13,7 @@ from namo_cli.geometry.grid import rasterize_rectangle
 from namo_cli.params import load_params, with_overrides
 from namo_cli.people.crowd import Crowd, CrowdConfig
 from namo_cli.people.pedestrians import Pedestrians, _stopping_speed, attach_pedestrians
+from namo_cli.platforms.simple import SimplePlatform
 from namo_cli.scenes.raster import rasterize_scene
 from namo_cli.scenes.scene import MovableBox, Rect, Scene
 from namo_cli.sim.follower import follow_path
@@ -273,3 +274,12 @@ def test_only_the_differential_drive_creeps_and_only_when_asked(tier, follower, 
         )  # fmt: skip
         assert people is not None
         assert people.creep_mps == (params.people.creep_speed_mps if creeps else 0.0)
+
+
+@pytest.mark.parametrize(("level", "replans"), [("none", 0), ("busy", P.people.stuck_replans)])
+def test_the_simple_platform_re_plans_only_when_people_can_leave_it_stuck(level, replans) -> None:
+    params = with_overrides(P, [f"people.level={level}"])
+    platform = SimplePlatform.build(_room(2.0), params, (1.0, 1.0), 0)
+    with platform.world:
+        assert platform.recovery.max_replans == replans
+        assert platform.recovery.redecide_misplaced
