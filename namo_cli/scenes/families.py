@@ -1070,6 +1070,36 @@ def doorways(
 # --------------------------------------------------------------------------- corridor + alcove
 
 
+def _blocked_corridor(
+    rng: np.random.Generator,
+    cfg: CorridorAlcoveConfig | RoomBehindConfig,
+    name: str,
+    box: tuple[float, float, float, float, float],
+    width: float,
+    length: float,
+    extra_free: list[Box4],
+) -> tuple[Scene, _Frame, _View, tuple[int, float]] | None:
+    """A corridor ``(0, 0, length, width)`` between a start and a goal room, ``box``
+    ``(u, v, su, sv, yaw)`` in it, ``extra_free`` rects opened too; ``None`` unless the
+    box is met in sight, the layout valid and the box closes the way (no detour)."""
+    sk = _Sketch(boxes=[box])
+    rooms = []
+    for side in (0, 1):
+        ru, rv = _q(_u(rng, cfg.room_size_m)), _q(_u(rng, cfg.room_size_m))
+        v0 = _q(_u(rng, (width - rv, 0.0)))
+        rooms.append((-ru, v0, 0.0, v0 + rv) if side == 0 else (length, v0, length + ru, v0 + rv))
+    sk.free = [*rooms, (0.0, 0.0, length, width), *extra_free]
+    sk.start, sk.goal = _region(rng, rooms[0]), _region(rng, rooms[1])
+    scene, frame = _realise(sk, int(rng.integers(8)), name)
+    view = _view(scene, cfg)
+    checks = _first_box_checks(view)
+    if checks is None or not _valid(view):
+        return None
+    if math.isfinite(view.length_with(view.grid.box_masks[0])):
+        return None
+    return scene, frame, view, checks
+
+
 def corridor_alcove(
     rng: np.random.Generator,
     config: CorridorAlcoveConfig | None = None,
@@ -1119,23 +1149,10 @@ def corridor_alcove(
             _q(centre + a_len / 2),
             _q(width + a_dep) if above else 0.0,
         )
-        sk = _Sketch(boxes=[(ub, vb, su, sv, yaw)])
-        rooms = []
-        for side in (0, 1):
-            ru, rv = _q(_u(rng, cfg.room_size_m)), _q(_u(rng, cfg.room_size_m))
-            v0 = _q(_u(rng, (width - rv, 0.0)))
-            rooms.append(
-                (-ru, v0, 0.0, v0 + rv) if side == 0 else (length, v0, length + ru, v0 + rv)
-            )
-        sk.free = [*rooms, (0.0, 0.0, length, width), alcove]
-        sk.start, sk.goal = _region(rng, rooms[0]), _region(rng, rooms[1])
-        scene, frame = _realise(sk, int(rng.integers(8)), name)
-        view = _view(scene, cfg)
-        checks = _first_box_checks(view)
-        if checks is None or not _valid(view):
+        drawn = _blocked_corridor(rng, cfg, name, (ub, vb, su, sv, yaw), width, length, [alcove])
+        if drawn is None:
             continue
-        if math.isfinite(view.length_with(view.grid.box_masks[0])):
-            continue
+        scene, frame, view, checks = drawn
         alcove_w = frame.rect(alcove)
         in_alcove = rect_mask(view.grid.spec, alcove_w)
         seen = _visible_fraction(view, in_alcove, checks[0])
@@ -1187,23 +1204,10 @@ def room_behind(
         length = _q(max(_u(rng, cfg.corridor_length_m), ub + ext_u / 2 + 1.0))
         slack = max((width - ext_v) / 2 - 0.04, 0.0)
         vb = round(width / 2 + _u(rng, (-slack / 2, slack / 2)), 3)
-        sk = _Sketch(boxes=[(ub, vb, su, sv, yaw)])
-        rooms = []
-        for side in (0, 1):
-            ru, rv = _q(_u(rng, cfg.room_size_m)), _q(_u(rng, cfg.room_size_m))
-            v0 = _q(_u(rng, (width - rv, 0.0)))
-            rooms.append(
-                (-ru, v0, 0.0, v0 + rv) if side == 0 else (length, v0, length + ru, v0 + rv)
-            )
-        sk.free = [*rooms, (0.0, 0.0, length, width)]
-        sk.start, sk.goal = _region(rng, rooms[0]), _region(rng, rooms[1])
-        scene, frame = _realise(sk, int(rng.integers(8)), name)
-        view = _view(scene, cfg)
-        checks = _first_box_checks(view)
-        if checks is None or not _valid(view):
+        drawn = _blocked_corridor(rng, cfg, name, (ub, vb, su, sv, yaw), width, length, [])
+        if drawn is None:
             continue
-        if math.isfinite(view.length_with(view.grid.box_masks[0])):
-            continue
+        scene, frame, view, checks = drawn
         props = {
             "corridor_width_m": width,
             "box_from_start_m": ub,
