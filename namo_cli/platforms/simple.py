@@ -5,7 +5,9 @@ follows paths with the PID follower and removes boxes with the holonomic executo
 (:mod:`namo_cli.removal.holonomic`). One recovery is on
 (:class:`~namo_cli.platforms.base.Recovery`): a box that physics leaves where it still
 blocks the way (pulled out of a doorway, it can catch on the jamb and stay in it) is
-decided about again. Re-plans when stuck and failed removals do not happen here.
+decided about again. Failed removals do not happen here, and the exact holonomic base is
+never stuck on its own: only with people walking (``people.level`` not ``none``) may it
+re-plan when they leave it stuck, ``people.stuck_replans`` times.
 """
 
 from __future__ import annotations
