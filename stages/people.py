@@ -14,6 +14,7 @@ writes ``episodes.parquet``, ``stock_delay.parquet``, ``table5.md`` and
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 from typing import Any
 
@@ -30,13 +31,13 @@ from namo_cli.experiments.people_table import (
     table5_frame,
     table5_markdown,
 )
+from namo_cli.experiments.stock_delay_runs import delay_tasks, run_stock_delays
 from namo_cli.params import Params
-from namo_cli.people.stock_delay import StockDelayConfig, episode_stock_delays, with_count
+from namo_cli.people.stock_delay import StockDelayConfig
 from namo_cli.pipeline import write_meta
-from namo_cli.progress import progress_bar
 from namo_cli.scenes.raster import rasterize_scene
 from namo_cli.scenes.registry import expand_scene_sets, resolve_scene
-from stages.benchmark import parse_list, run_tasks
+from stages.benchmark import params_hash, parse_list, run_tasks
 
 STAGE = "people"
 
@@ -93,7 +94,9 @@ def run(
     episodes = pd.concat(frames, ignore_index=True)
     write_parquet(out / "episodes.parquet", episodes)
 
-    delays = _stock_delays(params, episodes[episodes["success"]])
+    delays = _stock_delays(
+        params, episodes[episodes["success"]], out / "stock_delay_parts", workers
+    )
     write_parquet(out / "stock_delay.parquet", delays)
     table = table5_frame(episodes, delays)
     effect = social_effect(delays) if len(delays) else pd.DataFrame()
@@ -133,32 +136,36 @@ def run(
     return summary
 
 
-def _stock_delays(params: Params, episodes: pd.DataFrame) -> pd.DataFrame:
-    """Every moved box of every successful episode, walked past by the delay crowd."""
+def _stock_delays(
+    params: Params, episodes: pd.DataFrame, part_dir: Path, workers: int | None
+) -> pd.DataFrame:
+    """Every moved box of every successful episode, walked past by the delay crowd (each
+    episode's boxes a part under ``part_dir``: resumable)."""
     pb = params.people_bench
     people = dataclasses.replace(params.people, level=pb.delay_level)
-    rows = []
-    groups = list(episodes.groupby(["level", "social"], sort=False))
-    total = sum(len(g) for _, g in groups)
     counts: dict[str, int] = {}
-    with progress_bar("stock-pose delay", total=total) as advance:
-        for (level, social), g in groups:
-            for scene_name, eps in g.groupby("scene", sort=False):
-                scene = resolve_scene(str(scene_name))
-                if scene_name not in counts:
-                    grid = rasterize_scene(scene, params.grid.resolution_m)
-                    res = grid.spec.resolution_m
-                    counts[scene_name] = people.count(float((~grid.static).sum()) * res * res)
-                config = with_count(
-                    StockDelayConfig(
-                        duration_s=pb.delay_duration_s,
-                        warmup_s=pb.delay_warmup_s,
-                        seeds=pb.delay_seeds,
-                        resolution_m=params.grid.resolution_m,
-                    ),
-                    counts[scene_name],
-                )
-                for row in episode_stock_delays(eps, lambda _n, s=scene: s, config, seed=0):
-                    rows.append({**row, "level": level, "social": social})
-                advance(len(eps))
+
+    def count_of(scene_name: str) -> int:
+        if scene_name not in counts:
+            grid = rasterize_scene(resolve_scene(scene_name), params.grid.resolution_m)
+            res = grid.spec.resolution_m
+            counts[scene_name] = people.count(float((~grid.static).sum()) * res * res)
+        return counts[scene_name]
+
+    # Setting by setting, scene by scene, as the episodes were grouped before parts.
+    ordered = [
+        eps
+        for _, g in episodes.groupby(["level", "social"], sort=False)
+        for _, eps in g.groupby("scene", sort=False)
+    ]
+    tasks = delay_tasks(pd.concat(ordered) if ordered else episodes, count_of)
+    config = StockDelayConfig(
+        duration_s=pb.delay_duration_s,
+        warmup_s=pb.delay_warmup_s,
+        seeds=pb.delay_seeds,
+        resolution_m=params.grid.resolution_m,
+    )
+    rows = run_stock_delays(
+        tasks, config, part_dir, params_hash(params), workers or os.cpu_count() or 1
+    )
     return pd.DataFrame(rows)

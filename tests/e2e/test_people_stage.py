@@ -56,3 +56,21 @@ def test_a_run_without_removals_still_writes_table5(tmp_path: Path) -> None:
     summary = people.run(one_level, tmp_path, envs="b", n=1, strategies="bypass", workers=1)
     assert summary["moved_boxes"] == 0
     assert "| b | busy | bypass | w | 1 |" in (tmp_path / "people" / "table5.md").read_text()
+
+
+def test_the_stock_pose_delays_run_in_parallel_and_resume_from_their_parts(
+    tmp_path: Path,
+) -> None:
+    run = dict(envs="f", n=1, strategies="removal")
+    people.run(TINY, tmp_path, workers=2, **run)
+    out = tmp_path / "people"
+    first = pd.read_parquet(out / "stock_delay.parquet")
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    parts = sorted((out / "stock_delay_parts").glob("*.json"))
+    assert len(parts) == int(episodes["success"].sum()) == 4  # removal, w and w/o, 2 levels
+    # A torn part is walked again, the others are read back: the same rows, in one process.
+    parts[0].write_text("{", encoding="utf-8")
+    people.run(TINY, tmp_path, workers=1, **run)
+    again = pd.read_parquet(out / "stock_delay.parquet")
+    pd.testing.assert_frame_equal(first, again)
+    assert parts[0].read_text(encoding="utf-8").startswith("{\n")
