@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+import namo_cli.strategies as strategies
 from namo_cli.belief import Belief, KnownBox
 from namo_cli.geometry.grid import GridSpec, rasterize_aabb, rasterize_rectangle
 from namo_cli.params import load_params
@@ -30,6 +31,7 @@ from namo_cli.strategies import (
     OursStrategy,
     RemovalStrategy,
     StrategyContext,
+    propose_dead_end_stock,
     propose_stock,
     stock_situation,
 )
@@ -312,3 +314,40 @@ def test_pulled_open_refuses_a_pose_that_leaves_only_the_long_way_when_a_little_
     assert not tight
     roomy, _ = test_with_box_height(0.2)
     assert roomy
+
+
+def corridor_room_beyond_reach() -> Belief:
+    """The corridor of :func:`corridor_alcove` without its alcove, and a room below it at
+    x 4.6-5.6: 2-3 m from the box, out of a 60 px (3 m) window's reach."""
+    spec = GridSpec.covering(6.0, 2.4, RES)
+    occ = np.ones(spec.shape, dtype=bool)
+    occ &= ~rasterize_aabb(spec, 0.0, 1.0, 6.0, 1.9)
+    occ &= ~rasterize_aabb(spec, 4.6, 0.1, 5.6, 1.0)
+    return Belief(spec, occ, 0.25)
+
+
+def test_a_dead_end_search_looks_farther_only_when_asked(monkeypatch) -> None:
+    belief = corridor_room_beyond_reach()
+    det = detection(belief, seen_up_to_x=6.0)
+    assert propose_stock(det, context(belief, known_space=known())) is None  # out of reach
+    off = context(belief, known_space=known(), dead_end_window_px=0)
+    assert propose_dead_end_stock(det, off) is None
+    calls: list[tuple[int, bool]] = []
+    real = strategies.propose_stock
+
+    def spy(detection: Detection, ctx: StrategyContext, flush_ok: bool = True):
+        calls.append((ctx.proposer.window_px, flush_ok))  # type: ignore[attr-defined]
+        assert ctx.known_space is None or ctx.known_space.search.window_px == 120
+        return real(detection, ctx, flush_ok)
+
+    monkeypatch.setattr(strategies, "propose_stock", spy)
+    wide = context(belief, known_space=known(), dead_end_window_px=120)
+    stock = propose_dead_end_stock(det, wide)
+    assert stock is not None and 4.6 <= stock.x_m <= 5.6 and stock.y_m < 1.0
+    assert calls == [(120, False)]  # a clearance pull first; found at once here
+    calls.clear()
+    nothing = corridor_alcove()  # its alcove taken: nowhere within 3 m either
+    nothing.static[rasterize_aabb(nothing.spec, 3.3, 0.0, 4.3, 1.0)] = True
+    det = detection(nothing, seen_up_to_x=6.0)
+    assert propose_dead_end_stock(det, context(nothing, dead_end_window_px=120)) is None
+    assert calls == [(120, False), (120, True)]
