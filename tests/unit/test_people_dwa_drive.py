@@ -155,3 +155,47 @@ def test_unicycle_command_turns_in_place_then_drives() -> None:
     assert not turning and 0.45 < v < 0.5 and w < 0.0
     # Standing: nothing.
     assert unicycle_command(np.zeros(2), 1.0, R, True) == (0.0, 0.0, False)
+
+
+def _too_narrow_to_pass(yield_after_s: float):
+    """A 1.0 m corridor off a room: the base enters, a person comes the other way, and
+    neither can get by the other."""
+    scene = Scene(
+        name="t",
+        kind="test",
+        width_m=LENGTH_M,
+        height_m=3.0,
+        start_region=Rect(0.3, 0.3, 1.0, 2.7),
+        goal_region=Rect(9.0, 1.1, 9.7, 1.9),
+        static=(Rect(2.0, 0.0, LENGTH_M, 1.0), Rect(2.0, 2.0, LENGTH_M, 3.0)),
+    )
+    grid = rasterize_scene(scene, P.grid.resolution_m)
+    gens = noise_generators(P.seed, scene.name, 0)
+    world = RealisticWorld.build(scene, P, (2.6, 1.5, 0.0), gens["command"])
+    crowd = Crowd.spawn(
+        grid.static, grid.spec, np.array([(8.5, 1.5), (0.8, 1.5)]), CrowdConfig(count=1),
+        np.random.default_rng(0), starts=np.array([(8.5, 1.5)]), first_goals=np.ones(1, dtype=int),
+    )  # fmt: skip
+    params = dataclasses.replace(P.people, realistic_follower="dwa", yield_after_s=yield_after_s)
+    people = Pedestrians(crowd, params, R.radius_m, R.accel_mps2, {}).install(world)
+    result = drive_path_among_people(
+        world, world.base, Perception(R, gens), np.array([(2.6, 1.5), (9.2, 1.5)]), R, P.sim,
+        people, static=grid.static, spec=grid.spec, budget_s=90.0,
+    )  # fmt: skip
+    return result, people, world
+
+
+def test_a_wait_the_dynamic_window_chose_turns_into_reversing_away() -> None:
+    # The base reverses out of the corridor (0.2 m/s, slow) and the person gets through;
+    # without the yield the person gives the trip up and turns back (the control below).
+    _, people, world = _too_narrow_to_pass(P.people.yield_after_s)
+    with world:
+        metrics = people.metrics()
+        assert people.crowd.trips[0].arrived
+        assert metrics["people_yields"] >= 1 and metrics["people_contacts"] == 0
+
+
+def test_without_the_yield_the_person_gives_up() -> None:
+    _, people, world = _too_narrow_to_pass(0.0)
+    with world:
+        assert not people.crowd.trips[0].arrived and people.metrics()["people_yields"] == 0
