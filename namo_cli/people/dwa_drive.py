@@ -22,10 +22,7 @@ and the path's end is more than the planner's lookahead away; when the path is o
 straight reach (``path_visible`` False) the plain follower's carrot-plus-PID velocity is
 the one to steer to. The guard stays installed as the hard safety layer (it only scales
 the command down or, after ``people.yield_after_s``, backs the base away along its
-heading; it never moves the base sideways). A wait the planner chooses itself turns into
-the same yield after ``people.yield_after_s``, along the heading (as in
-``follow_path_among_people``): in a corridor too narrow for both, the base reverses out
-and the person gets through, where it used to give its trip up.
+heading; it never moves the base sideways).
 
 Ending: as ``drive_path`` (reasons ``"reached"``, ``"monitor"``, ``"budget"``,
 ``"stuck"``; within ``sim.goal_tolerance_m`` of the last point, estimated; braking with
@@ -58,7 +55,6 @@ from namo_cli.people.dwa_follow import (
     STAND_MPS,
     DwaFollowConfig,
     PlainCommand,
-    away_from_nearest,
     densify,
     planner_config,
     window_target,
@@ -195,9 +191,6 @@ def drive_path_among_people(
     window = sim.lookahead_m + cfg.lookahead_m + 2.0 * base.speed_mps + 0.5
 
     t0 = world.time_s
-    patience, yield_mps = people.params.yield_after_s, people.params.yield_speed_mps
-    wait_since = math.nan  # when the current wait for people began [s of elapsed]
-    backing: float | None = None  # while yielding: the speed along the heading [m/s]
     next_monitor = monitor_period_s
     seg, s, index, steps = 0, 0.0, 0, 0
     excused = 0.0  # time held back or waiting for people [s]
@@ -243,24 +236,8 @@ def drive_path_among_people(
                 plain.reset()
             use_plain = not command.path_visible
             target, waiting = window_target(command, (tx, ty), path.length_m - s, cfg, retreat)
-            # As follow_path_among_people: a wait the planner chose turns into the yield,
-            # here along the heading (the base cannot move sideways).
-            if not waiting:
-                wait_since, backing = math.nan, None
-            elif math.isnan(wait_since):
-                wait_since = elapsed
-            elif patience > 0 and elapsed - wait_since >= patience and crowd.count:
-                away = away_from_nearest((x, y), crowd.positions)
-                if away is not None:
-                    if backing is None:
-                        people.count_yield()
-                    along = float(away @ np.array([math.cos(yaw), math.sin(yaw)]))
-                    backing = yield_mps if along >= 0.0 else -yield_mps
-        if backing is not None:
-            v, omega, turning = backing, 0.0, False
-        else:
-            v_des = np.array(plain(x, y, s, seg, err, tx, ty)) if use_plain else target
-            v, omega, turning = unicycle_command(v_des, yaw, base, turning, config)
+        v_des = np.array(plain(x, y, s, seg, err, tx, ty)) if use_plain else target
+        v, omega, turning = unicycle_command(v_des, yaw, base, turning, config)
         held = world.held_s
         robot.drive(v, omega)
         world.step()

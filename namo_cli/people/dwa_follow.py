@@ -23,15 +23,6 @@ Ending: as ``follow_path`` (reasons ``"reached"``, ``"monitor"``, ``"budget"``,
 robot back (:attr:`World.held_s`) and time the planner waits for a person (``waiting``
 with a person in range) is waiting, not being stuck: the stuck timer skips it.
 
-Yielding. A wait the planner chooses (standing for a person, or giving way to one
-close by) that lasts ``people.yield_after_s`` turns into backing away from the nearest
-person at ``people.yield_speed_mps`` for as long as the wait goes on, as the motion
-guard's own yield does for the waits it imposes (which a robot standing by its own choice
-never triggers): at a corridor corner, or in a corridor too narrow for both, the person
-could otherwise never get by, and both stood until the episode's budget ran out (4 of
-600 bypass episodes of Table V's light level at 08e6960). The guard still caps the
-motion, so it never backs into anyone.
-
 Never backing off (``max_retreat_mps`` 0): the planner's social cost predicts a person at
 constant velocity, so in a 1.2 m corridor, where the person cannot yet be seen to swerve,
 it prefers to retreat before them at full speed (1-2 m) over standing aside. The command's
@@ -257,9 +248,6 @@ def _follow(
     window = sim_params.lookahead_m + cfg.lookahead_m + 2.0 * robot_params.speed_mps + 0.5
 
     t0 = world.time_s
-    patience, yield_mps = people.params.yield_after_s, people.params.yield_speed_mps
-    wait_since = math.nan  # when the current wait for people began [s of elapsed]
-    yielding = False
     next_monitor = monitor_period_s
     yaw0 = robot.pose()[2]
     seg, s, index = 0, 0.0, 0
@@ -308,19 +296,6 @@ def _follow(
                 plain.reset()
             use_plain = not command.path_visible
             target, waiting = window_target(command, (tx, ty), path.length_m - s, cfg, retreat)
-            # The yield of the motion guard, for a wait the planner chose: standing aside
-            # for someone who cannot get by (a corridor corner) would last for ever.
-            if not waiting:
-                wait_since, yielding = math.nan, False
-            elif math.isnan(wait_since):
-                wait_since = elapsed
-            elif patience > 0 and elapsed - wait_since >= patience and crowd.count:
-                away = away_from_nearest((x, y), crowd.positions)
-                if away is not None:
-                    if not yielding:
-                        people.count_yield()
-                    yielding, use_plain = True, False
-                    target = away * yield_mps
         vx, vy = plain(x, y, s, seg, err, tx, ty) if use_plain else (target[0], target[1])
         held = world.held_s
         robot.command(float(vx), float(vy), -_YAW_GAIN * wrap_angle(yaw - yaw0))
@@ -382,18 +357,6 @@ def window_target(
         standing and math.isfinite(command.min_gap_m)
     )
     return target, waiting
-
-
-def away_from_nearest(xy: tuple[float, float], people_xy: np.ndarray) -> np.ndarray | None:
-    """Unit vector from the nearest person to ``xy`` (None: no one, or on top of them)."""
-    if not len(people_xy):
-        return None
-    d = np.asarray(xy, dtype=np.float64) - people_xy
-    dist = np.hypot(d[:, 0], d[:, 1])
-    k = int(np.argmin(dist))
-    if dist[k] < 1e-9:
-        return None
-    return d[k] / dist[k]
 
 
 def densify(points: np.ndarray, max_len_m: float) -> np.ndarray:

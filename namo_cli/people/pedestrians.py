@@ -235,11 +235,6 @@ class Pedestrians:
     def holding_robot(self) -> bool:
         return self.s.holding
 
-    def count_yield(self) -> None:
-        """Record a wait that turned into backing away, decided by a follower (the
-        dynamic window's own waits: :mod:`namo_cli.people.dwa_follow`)."""
-        self.s.yields += 1
-
     def snapshot(self) -> _State:
         return copy.deepcopy(self.s)
 

@@ -8,7 +8,6 @@ the dynamic window steps aside and both get through.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -16,12 +15,7 @@ import pytest
 
 from namo_cli.params import load_params
 from namo_cli.people.crowd import Crowd, CrowdConfig
-from namo_cli.people.dwa_follow import (
-    DwaFollowConfig,
-    away_from_nearest,
-    follow_path_among_people,
-    planner_config,
-)
+from namo_cli.people.dwa_follow import DwaFollowConfig, follow_path_among_people, planner_config
 from namo_cli.people.pedestrians import Pedestrians
 from namo_cli.scenes.raster import SceneGrid, rasterize_scene
 from namo_cli.scenes.scene import Rect, Scene
@@ -195,48 +189,3 @@ def test_planner_config_follows_the_parameters() -> None:
     assert cfg.safety_margin_m > P.people.safety_margin_m
     steps = cfg.control_period_s / P.sim.time_step_s
     assert abs(steps - round(steps)) < 1e-9
-
-
-def _too_narrow_to_pass(yield_after_s: float) -> tuple[object, Pedestrians, World]:
-    """A 1.0 m corridor off a room: the robot enters, a person comes the other way, and
-    neither can get by the other (0.5 + 0.5 m of discs and the margins)."""
-    static = (Rect(2.0, 0.0, LENGTH_M, 1.0), Rect(2.0, 2.0, LENGTH_M, 3.0))
-    scene, grid = _scene(3.0, static)
-    waypoints = np.array([(8.5, 1.5), (0.8, 1.5)])
-    crowd = Crowd.spawn(
-        grid.static, grid.spec, waypoints, CrowdConfig(count=1), np.random.default_rng(0),
-        starts=np.array([(8.5, 1.5)]), first_goals=np.ones(1, dtype=int),
-    )  # fmt: skip
-    path = np.array([(2.6, 1.5), (9.2, 1.5)])
-    world = World.from_scene(scene, P.robot, P.sim, start_pose=(*path[0], 0.0))
-    params = dataclasses.replace(P.people, yield_after_s=yield_after_s)
-    people = Pedestrians(crowd, params, P.robot.radius_m, P.robot.accel_mps2, {})
-    people.install(world)
-    result = follow_path_among_people(
-        world, world.robot, path, P.robot, P.sim, people,
-        static=grid.static, spec=grid.spec, budget_s=90.0,
-    )  # fmt: skip
-    return result, people, world
-
-
-def test_a_wait_the_dynamic_window_chose_turns_into_backing_away() -> None:
-    # The planner stands for the person; standing is excused from the stuck timer, so
-    # without the yield both would wait for ever (the control below).
-    result, people, world = _too_narrow_to_pass(P.people.yield_after_s)
-    with world:
-        metrics = people.metrics()
-        assert result.reached, result.reason
-        assert metrics["people_yields"] >= 1 and metrics["people_contacts"] == 0
-
-
-def test_without_the_yield_the_narrow_corridor_deadlocks() -> None:
-    result, people, world = _too_narrow_to_pass(0.0)
-    with world:
-        assert not result.reached and people.metrics()["people_yields"] == 0
-
-
-def test_away_from_nearest_points_from_the_nearest_person() -> None:
-    people = np.array([(3.0, 0.0), (1.0, 1.0), (0.0, -5.0)])
-    assert np.allclose(away_from_nearest((1.0, 0.0), people), (0.0, -1.0))
-    assert away_from_nearest((1.0, 1.0), people) is None  # on top of someone
-    assert away_from_nearest((0.0, 0.0), np.zeros((0, 2))) is None
