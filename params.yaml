@@ -246,6 +246,7 @@ people:                       # pedestrians, both tiers (issue 15); level none =
   creep_margin_m: 0.05        #   down to this gap
   yield_after_s: 5.0          # a wait this long turns into backing away from the nearest person
   yield_speed_mps: 0.2
+  pocket_after_s: 5.0         # simple tier: a standoff this long -> give way in a pocket off the person's route
   stuck_replans: 3            # simple tier among people: re-plans after people left the robot stuck
   delay_k_s_m: 6.5            # decision: expected delay = k x density seen x distance [s]; calibrated on borderline
 

@@ -611,6 +611,13 @@ class PeopleParams:
         ge=0,
     )
     yield_speed_mps: float = _p(0.2, "speed of backing away [m/s]", gt=0)
+    pocket_after_s: float = _p(
+        5.0,
+        "simple tier: a standoff with a person this long (the robot waiting, no progress) "
+        "sends the robot to the nearest place off that person's route to let them by [s]; "
+        "0 = never (namo_cli/people/pocket.py)",
+        ge=0,
+    )
     stuck_replans: int = _p(
         3,
         "simple tier, people walking: re-plans from where the robot is after people left it "

@@ -18,6 +18,14 @@ straight reach (``path_visible`` False, e.g. after a step aside round a corner) 
 robot takes the plain follower's command (carrot plus PID, as ``follow_path``) for that
 period. The yaw is held as ``follow_path`` holds it.
 
+Giving way (:class:`GiveWay`, :mod:`namo_cli.people.pocket`). Stepping aside is not
+always enough: in a 1 m corridor nobody can pass, and at a corner or beside a door the
+step aside can leave the robot where the person must walk. A standoff (the follower
+waiting, less than 0.3 m of progress for ``people.pocket_after_s``, a person within
+1.2 m) sends the robot to the nearest place off that person's route, where it stands
+until the route is clear of where it stood (or 15 s), then follows again. No pocket
+found: it keeps waiting. The time is waiting, not being stuck.
+
 Ending: as ``follow_path`` (reasons ``"reached"``, ``"monitor"``, ``"budget"``,
 ``"stuck"``), braking to rest within ``sim.goal_tolerance_m``. Time the guard held the
 robot back (:attr:`World.held_s`) and time the planner waits for a person (``waiting``
@@ -56,6 +64,7 @@ from namo_cli.people.local_planner import (
     static_clearance,
 )
 from namo_cli.people.pedestrians import Pedestrians
+from namo_cli.people.pocket import PocketConfig, distance_to_polyline, find_pocket, route_ahead
 from namo_cli.sim.follower import FollowResult, Polyline
 from namo_cli.sim.robot import HolonomicRobot, wrap_angle
 from namo_cli.sim.world import World
@@ -258,6 +267,7 @@ def _follow(
     steps = 0
     target = np.zeros(2)
     use_plain = waiting = False
+    give_way = GiveWay(people, clear, spec, robot_params.radius_m)
     while True:
         elapsed = steps * dt
         x, y, yaw, _, _, _ = robot.state()
@@ -283,6 +293,17 @@ def _follow(
             reason = "budget"
             break
 
+        give_way.progress(left, elapsed)
+        if give_way.active:
+            # Giving way (a pocket off a person's route): waiting, not being stuck.
+            vx, vy = give_way.command(np.array([x, y]), elapsed, steps % period_steps == 0)
+            if not give_way.active:
+                plain.reset()
+            robot.command(float(vx), float(vy), -_YAW_GAIN * wrap_angle(yaw - yaw0))
+            world.step()
+            steps += 1
+            excused += dt
+            continue
         if steps % period_steps == 0:
             crowd = people.crowd
             # The limiter's state is what the window is reachable from.
@@ -296,6 +317,8 @@ def _follow(
                 plain.reset()
             use_plain = not command.path_visible
             target, waiting = window_target(command, (tx, ty), path.length_m - s, cfg, retreat)
+            if waiting and give_way.start(np.array([x, y]), elapsed):
+                continue
         vx, vy = plain(x, y, s, seg, err, tx, ty) if use_plain else (target[0], target[1])
         held = world.held_s
         robot.command(float(vx), float(vy), -_YAW_GAIN * wrap_angle(yaw - yaw0))
@@ -384,3 +407,74 @@ def _brake_to_rest(world: World, robot: HolonomicRobot, max_s: float = 3.0) -> i
         steps += 1
     robot.stop()
     return steps
+
+
+class GiveWay:
+    """The follower's pocket manoeuvre (:mod:`namo_cli.people.pocket`): after a standoff,
+    drive to the nearest place off the person's route, stand there until the route is
+    clear of the place the robot left (or ``hold_s``), then hand back to the follower."""
+
+    def __init__(
+        self, people: Pedestrians, clear: np.ndarray, spec: GridSpec, robot_radius_m: float
+    ) -> None:
+        self.people = people
+        self.clear = clear
+        self.spec = spec
+        self.radius = robot_radius_m
+        self.config = PocketConfig(after_s=people.params.pocket_after_s)
+        self.gap = people.params.safety_margin_m
+        self.active = False
+        self.best_left, self.since = math.inf, 0.0
+        self.pocket = self.left_from = np.zeros(2)
+        self.person, self.phase, self.phase_t0 = -1, "", 0.0
+
+    def progress(self, left_m: float, elapsed_s: float) -> None:
+        """Note the path left [m]: progress of ``progress_m`` ends a standoff."""
+        if left_m < self.best_left - self.config.progress_m:
+            self.best_left, self.since = left_m, elapsed_s
+
+    def start(self, xy: np.ndarray, elapsed_s: float) -> bool:
+        """A wait of the follower: True when it turns into giving way (a pocket found)."""
+        cfg = self.config
+        if cfg.after_s <= 0 or elapsed_s - self.since < cfg.after_s:
+            return False
+        crowd = self.people.crowd
+        if not crowd.count:
+            return False
+        d = np.hypot(*(crowd.positions - xy).T)
+        k = int(np.argmin(d))
+        if d[k] > cfg.trigger_m:
+            return False
+        route = route_ahead(crowd.positions[k], crowd.route(k), cfg.route_m)
+        pocket = find_pocket(
+            xy, route, crowd.positions, crowd.radii, self.clear, self.spec, self.radius,
+            self.gap, cfg,
+        )  # fmt: skip
+        if pocket is None:
+            self.since = elapsed_s - cfg.after_s + 1.0  # look again in a second
+            return False
+        self.active, self.pocket, self.left_from, self.person = True, pocket, xy.copy(), k
+        self.phase, self.phase_t0 = "approach", elapsed_s
+        self.people.s.pockets += 1
+        return True
+
+    def command(self, xy: np.ndarray, elapsed_s: float, control: bool) -> tuple[float, float]:
+        """The velocity [m/s] of this step; ends the manoeuvre when it is over."""
+        cfg = self.config
+        if self.phase == "approach":
+            to = self.pocket - xy
+            dist = float(math.hypot(*to))
+            if dist > 0.03 and elapsed_s - self.phase_t0 < cfg.approach_s:
+                v = min(cfg.speed_mps, 1.5 * dist)
+                return float(to[0] / dist * v), float(to[1] / dist * v)
+            self.phase, self.phase_t0 = "hold", elapsed_s
+        if control:
+            crowd = self.people.crowd
+            k = self.person
+            route = route_ahead(crowd.positions[k], crowd.route(k), cfg.route_m)
+            need = self.radius + float(crowd.radii[k]) + self.gap + cfg.extra_gap_m
+            passed = float(np.min(distance_to_polyline(self.left_from, route))) >= need
+            if passed or elapsed_s - self.phase_t0 >= cfg.hold_s:
+                self.active = False
+                self.since = elapsed_s
+        return 0.0, 0.0

@@ -24,6 +24,11 @@ docking, pulling, turning):
   way. Moving away or sideways is never cut. People then pass around it (their social
   force), or give up and walk elsewhere after a while, as people do in a doorway that a
   robot holds.
+* **Sliding along a wall.** A base flush against a wall or box slides along it when
+  commanded into it (:meth:`~namo_cli.sim.robot.HolonomicRobot.contact_normals`): the
+  slide is checked like any motion, before it happens (checked only a step later, each
+  restart of a command away from a person but into the wall crept ~0.5 mm nearer, and
+  at the busy level 5 of 219 Table V episodes ended with a 1-3 mm contact).
 * **A pull pauses.** While the robot holds a box, the box's discs count as the
   robot's, each at its own velocity (the base's plus the turn's ``wz x r``): the whole
   command is scaled down until none of them moves towards a person closer than the
@@ -85,6 +90,7 @@ PEOPLE_COLUMNS: tuple[str, ...] = (
     "people_trips",
     "people_seen_per_m2",
     "people_yields",
+    "people_pockets",
 )
 
 
@@ -108,6 +114,7 @@ class _State:
     holding: bool = False
     held_since_s: float = math.nan  # when the robot's current wait began
     yields: int = 0  # waits that turned into backing away
+    pockets: int = 0  # standoffs in which the follower gave way in a pocket (pocket.py)
     # What the last step saw (the guard reads it before the next step) and when the
     # people's map is next checked: without them a restored branch would re-route no one
     # until the time the discarded branch had reached.
@@ -115,6 +122,7 @@ class _State:
     now_s: float = 0.0
     yaw: float = 0.0
     actual: tuple[float, float] = (0.0, 0.0)  # the base's measured velocity [m/s]
+    walls: list[tuple[float, float]] = field(default_factory=list)  # contact normals (robot)
     next_map_check_s: float = 0.0
 
 
@@ -181,6 +189,7 @@ class Pedestrians:
         self.s.yaw = robot.state()[2]
         x, y, _, vx, vy, _ = robot.state()
         self.s.actual = (vx, vy)
+        self.s.walls = robot.contact_normals()
         held = robot.holding
         moving = [np.array([[x, y, self.robot_radius_m]])]
         others = []
@@ -283,6 +292,17 @@ class Pedestrians:
         actual = math.hypot(ax, ay)
         if actual > 1e-3:
             scale = min(scale, cap_along(moving, ax / actual, ay / actual) / actual)
+        # Flush against a wall the base slides along it: a command into the wall and away
+        # from a person can still bring the base nearer to them (the slide is checked
+        # before it happens, not a step later, when each restart would gain ~0.5 mm).
+        sx, sy = vx, vy
+        for nx, ny in self.s.walls:
+            into = sx * nx + sy * ny
+            if into < 0.0:
+                sx, sy = sx - into * nx, sy - into * ny
+        slide = math.hypot(sx, sy)
+        if (sx, sy) != (vx, vy) and slide > 1e-9:
+            scale = min(scale, cap_along(moving[:1], sx / slide, sy / slide) / slide)
         if scale >= 1.0:
             self.s.held_since_s = math.nan
             return vx, vy, wz
@@ -319,6 +339,7 @@ class Pedestrians:
             "people_delay_mean_s": math.nan,
             "people_trips": 0,
             "people_yields": 0,
+            "people_pockets": 0,
         }
 
     def metrics(self) -> dict[str, Any]:
@@ -333,6 +354,7 @@ class Pedestrians:
             "people_delay_mean_s": float(crowd.delay_s.mean()) if crowd.count else math.nan,
             "people_trips": len(crowd.trips),
             "people_yields": self.s.yields,
+            "people_pockets": self.s.pockets,
             "people_map_updates": self.s.map_updates,
         }
 

@@ -176,6 +176,20 @@ class HolonomicRobot:
 
     # ------------------------------------------------------------------ motion
 
+    def contact_normals(self) -> list[tuple[float, float]]:
+        """Horizontal unit normals of what the base touches now (walls, boxes it is not
+        holding), each pointing from the obstacle towards the base, as the last physics
+        step left them: a command into one of them slides along it."""
+        out = []
+        for c in pb.getContactPoints(
+            bodyA=self.body_id, linkIndexA=self.link, physicsClientId=self.client
+        ):
+            nx, ny = c[7][0], c[7][1]
+            norm = math.hypot(nx, ny)
+            if norm > 0.5 and c[8] < 1e-3 and c[2] != self._holding:
+                out.append((nx / norm, ny / norm))
+        return out
+
     def command(
         self, vx: float, vy: float, wz: float, dt_s: float | None = None
     ) -> tuple[float, float, float]:

@@ -191,6 +191,21 @@ def test_backing_away_never_backs_into_someone_behind() -> None:
     assert out == (0.0, 0.0, 0.0)  # it would back away, but someone is behind: it stands
 
 
+def test_flush_against_a_wall_a_command_that_would_slide_towards_a_person_is_cut() -> None:
+    # Scene b, busy, seed 87 (before the slide was checked): the robot flush against the
+    # wall below it (normal +y), a person above and a little to the left, inside the
+    # margin; a command down-left, away from the person, slides left along the wall,
+    # towards them: each restart gained ~0.5 mm, until they touched.
+    people = _standing([(1.864, 2.498)])
+    people.s.moving = np.array([[1.9, 2.0, 0.25]])
+    people.s.walls = [(0.0, 1.0)]
+    assert people.guard(-0.03, -0.013, 0.0) == (0.0, 0.0, 0.0)
+    # Along the wall away from the person, and with no wall, nothing is cut.
+    assert people.guard(0.03, -0.013, 0.0) == (0.03, -0.013, 0.0)
+    people.s.walls = []
+    assert people.guard(-0.03, -0.013, 0.0) == (-0.03, -0.013, 0.0)
+
+
 @pytest.mark.parametrize("gap_m", [0.12, 0.04])
 def test_the_differential_drive_creeps_up_to_the_creep_margin_and_no_closer(gap_m) -> None:
     people = _standing([(2.0, 2.0)])

@@ -1,0 +1,178 @@
+"""Giving way in a standoff: a pocket off the person's route, then wait there.
+
+In a 1 m corridor a robot (0.4 m) and a person (0.5 m) cannot pass each other with the
+guard's 0.15 m margin, and at a corner or beside a door the dynamic window's step aside
+(:mod:`namo_cli.people.dwa_follow`) can leave the robot standing exactly where the person
+must walk: both wait, the person gives up its trip, the next trip leads past the robot
+again, and the episode ends on its budget (Table V, simple tier: 4 of 600 light-level
+bypass episodes at 08e6960). Backing away from the person (the guard's yield, along the
+way the robot came) was tried and reverted (c45120b): it backed the robot into a dead-end
+stub whose mouth the person then stood in.
+
+:func:`find_pocket` instead looks for a place the person need not pass: the nearest point
+within ``search_m`` of the robot, in reach along a straight segment free of walls, boxes
+and people, whose distance to the person's route (the next ``route_m`` of it, from where
+the person stands) leaves the robot's disc, the person's and the guard's margin. The
+route is the crowd model's own plan for that person: a stand-in for a pedestrian-goal
+predictor, and the only place the robot reads a person's intention. The follower drives
+there, stands until the route no longer comes near the place it left (the person has
+passed or turned away) or ``hold_s`` has passed, then follows its path again. Where no
+pocket exists the robot keeps waiting, as before.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from namo_cli.geometry.grid import GridSpec
+
+
+@dataclass(frozen=True)
+class PocketConfig:
+    """When and how the follower gives way.
+
+    Attributes:
+        after_s: A standoff (the robot waiting, less than ``progress_m`` of progress)
+            this long with a person within ``trigger_m`` starts the search [s]; 0: never.
+        trigger_m: Centre distance to the nearest person below which a wait is a
+            standoff [m].
+        progress_m: Progress along the path that ends a standoff [m].
+        search_m: Farthest pocket from the robot [m].
+        route_m: Length of the person's route that must stay clear [m].
+        extra_gap_m: Gap beyond both discs and the guard's margin [m].
+        speed_mps: Speed towards the pocket [m/s].
+        approach_s: Longest drive to the pocket [s] (the guard may hold it).
+        hold_s: Longest stand in the pocket [s].
+    """
+
+    after_s: float = 5.0
+    trigger_m: float = 1.2
+    progress_m: float = 0.3
+    search_m: float = 1.5
+    route_m: float = 3.0
+    extra_gap_m: float = 0.05
+    speed_mps: float = 0.3
+    approach_s: float = 6.0
+    hold_s: float = 15.0
+
+
+def route_ahead(start_xy_m: np.ndarray, corners_m: np.ndarray, length_m: float) -> np.ndarray:
+    """``(K, 2)`` polyline [m]: the person's position, then its route's corners, cut at
+    ``length_m`` of arc."""
+    pts = np.vstack([np.asarray(start_xy_m, dtype=float).reshape(1, 2), corners_m.reshape(-1, 2)])
+    out = [pts[0]]
+    left = length_m
+    for a, b in itertools.pairwise(pts):
+        seg = float(math.hypot(*(b - a)))
+        if seg >= left:
+            out.append(a + (b - a) * (left / seg if seg > 0 else 0.0))
+            break
+        out.append(b)
+        left -= seg
+    if len(out) == 1:
+        out.append(pts[0])
+    return np.array(out)
+
+
+def distance_to_polyline(points_m: np.ndarray, polyline_m: np.ndarray) -> np.ndarray:
+    """``(N,)`` distance [m] from each of ``(N, 2)`` points to a ``(K, 2)`` polyline."""
+    p = np.asarray(points_m, dtype=float).reshape(-1, 2)
+    a, b = polyline_m[:-1], polyline_m[1:]
+    ab = b - a  # (S, 2)
+    denom = np.maximum((ab * ab).sum(axis=1), 1e-12)
+    ap = p[:, None, :] - a[None, :, :]  # (N, S, 2)
+    t = np.clip((ap * ab[None]).sum(axis=2) / denom[None], 0.0, 1.0)
+    closest = a[None] + t[..., None] * ab[None]
+    return np.hypot(*(p[:, None, :] - closest).transpose(2, 0, 1)).min(axis=1)
+
+
+def _clearance_at(clear: np.ndarray, spec: GridSpec, xy: np.ndarray) -> np.ndarray:
+    """Clearance [m] of the cells holding ``(..., 2)`` points; 0 off the grid."""
+    h, w = clear.shape
+    j = np.floor((xy[..., 0] - spec.origin_x_m) / spec.resolution_m).astype(np.int64)
+    i = np.floor((xy[..., 1] - spec.origin_y_m) / spec.resolution_m).astype(np.int64)
+    inside = (i >= 0) & (j >= 0) & (i < h) & (j < w)
+    out = np.zeros(xy.shape[:-1])
+    out[inside] = clear[i[inside], j[inside]]
+    return out
+
+
+def find_pocket(
+    robot_xy_m: np.ndarray,
+    route_m: np.ndarray,
+    people_xy_m: np.ndarray,
+    people_r_m: np.ndarray,
+    clear: np.ndarray,
+    spec: GridSpec,
+    robot_radius_m: float,
+    gap_m: float,
+    config: PocketConfig = PocketConfig(),
+) -> np.ndarray | None:
+    """The nearest place off a person's route, or None.
+
+    Args:
+        robot_xy_m: ``(2,)`` the robot's centre [m].
+        route_m: ``(K, 2)`` the route to keep clear of (:func:`route_ahead`) [m].
+        people_xy_m: ``(N, 2)`` every person's centre [m].
+        people_r_m: ``(N,)`` their radii [m].
+        clear: ``(H, W)`` clearance from walls and boxes [m]
+            (:func:`~namo_cli.people.local_planner.static_clearance`).
+        spec: The grid of ``clear``.
+        robot_radius_m: The robot's radius [m].
+        gap_m: The guard's margin to people [m].
+        config: Search radius and extra gap.
+
+    Returns:
+        ``(2,)`` the pocket's centre [m], or None where no place qualifies.
+    """
+    step = max(spec.resolution_m, 0.05)
+    radii = np.arange(step, config.search_m + 1e-9, step)
+    angles = np.linspace(0.0, 2.0 * np.pi, 72, endpoint=False)
+    rr, aa = np.meshgrid(radii, angles, indexing="ij")
+    cand = robot_xy_m + np.stack([rr * np.cos(aa), rr * np.sin(aa)], axis=-1).reshape(-1, 2)
+    dist = rr.reshape(-1)
+    need = robot_radius_m + float(people_r_m.max(initial=0.25)) + gap_m + config.extra_gap_m
+    ok = _clearance_at(clear, spec, cand) >= robot_radius_m + 0.01
+    ok &= distance_to_polyline(cand, route_m) >= need
+    if len(people_xy_m):
+        d_people = np.hypot(*(cand[:, None, :] - people_xy_m[None]).transpose(2, 0, 1))
+        ok &= (d_people - people_r_m[None]).min(axis=1) >= robot_radius_m + gap_m + 0.01
+    for k in np.argsort(np.where(ok, dist, np.inf), kind="stable"):
+        if not ok[k]:
+            return None
+        free = _segment_free(
+            robot_xy_m, cand[k], people_xy_m, people_r_m, clear, spec, robot_radius_m, gap_m
+        )
+        if free:
+            return cand[k]
+    return None
+
+
+def _segment_free(
+    a: np.ndarray,
+    b: np.ndarray,
+    people_xy_m: np.ndarray,
+    people_r_m: np.ndarray,
+    clear: np.ndarray,
+    spec: GridSpec,
+    robot_radius_m: float,
+    gap_m: float,
+) -> bool:
+    """The robot's disc can slide from ``a`` to ``b``: clear of walls, boxes and people
+    (never inside the guard's margin ``gap_m`` of a person, unless already there)."""
+    n = max(2, math.ceil(float(math.hypot(*(b - a))) / 0.025) + 1)
+    pts = a + (b - a) * np.linspace(0.0, 1.0, n)[:, None]
+    # The start may already be closer to a wall than the radius (stood aside flush).
+    if (_clearance_at(clear, spec, pts[1:]) < robot_radius_m - 0.02).any():
+        return False
+    if len(people_xy_m):
+        d = np.hypot(*(pts[:, None, :] - people_xy_m[None]).transpose(2, 0, 1)) - people_r_m[None]
+        # Moving away from someone already close is allowed; never closer than the start.
+        start_gap = d[0].min()
+        if (d.min(axis=1) < min(start_gap, robot_radius_m + gap_m) - 1e-9).any():
+            return False
+    return True
