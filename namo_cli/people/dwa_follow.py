@@ -64,7 +64,12 @@ from namo_cli.people.local_planner import (
     static_clearance,
 )
 from namo_cli.people.pedestrians import Pedestrians
-from namo_cli.people.pocket import PocketConfig, distance_to_polyline, find_pocket, route_ahead
+from namo_cli.people.pocket import (
+    PocketConfig,
+    distance_to_polyline,
+    find_pocket,
+    route_ahead,
+)
 from namo_cli.sim.follower import FollowResult, Polyline
 from namo_cli.sim.robot import HolonomicRobot, wrap_angle
 from namo_cli.sim.world import World
@@ -425,6 +430,7 @@ class GiveWay:
         self.gap = people.params.safety_margin_m
         self.active = False
         self.best_left, self.since = math.inf, 0.0
+        self.until = 0.0  # no pocket before this (after one that did not help) [s]
         self.pocket = self.left_from = np.zeros(2)
         self.person, self.phase, self.phase_t0 = -1, "", 0.0
 
@@ -436,7 +442,7 @@ class GiveWay:
     def start(self, xy: np.ndarray, elapsed_s: float) -> bool:
         """A wait of the follower: True when it turns into giving way (a pocket found)."""
         cfg = self.config
-        if cfg.after_s <= 0 or elapsed_s - self.since < cfg.after_s:
+        if cfg.after_s <= 0 or elapsed_s - self.since < cfg.after_s or elapsed_s < self.until:
             return False
         crowd = self.people.crowd
         if not crowd.count:
@@ -476,5 +482,8 @@ class GiveWay:
             passed = float(np.min(distance_to_polyline(self.left_from, route))) >= need
             if passed or elapsed_s - self.phase_t0 >= cfg.hold_s:
                 self.active = False
+                # Held out in vain: the person is held up by something else.
                 self.since = elapsed_s
+                if not passed:
+                    self.until = elapsed_s + cfg.retry_after_s
         return 0.0, 0.0

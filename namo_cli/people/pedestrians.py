@@ -302,7 +302,13 @@ class Pedestrians:
                 sx, sy = sx - into * nx, sy - into * ny
         slide = math.hypot(sx, sy)
         if (sx, sy) != (vx, vy) and slide > 1e-9:
-            scale = min(scale, cap_along(moving[:1], sx / slide, sy / slide) / slide)
+            # Down to the creep margin, not the safety margin: a base pressed into a wall
+            # by people on one side may still slide clear of them on the other.
+            cap = _stopping_speed(
+                moving[:1], people, radii, sx / slide, sy / slide,
+                self.params.creep_margin_m, accel,
+            )  # fmt: skip
+            scale = min(scale, cap / slide)
         if scale >= 1.0:
             self.s.held_since_s = math.nan
             return vx, vy, wz

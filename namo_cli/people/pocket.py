@@ -27,8 +27,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from namo_cli.geometry.grid import GridSpec
+
+#: Cell size [m] of the person's passage check (the clearance map, subsampled).
+PASSAGE_RESOLUTION_M = 0.05
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,10 @@ class PocketConfig:
         speed_mps: Speed towards the pocket [m/s].
         approach_s: Longest drive to the pocket [s] (the guard may hold it).
         hold_s: Longest stand in the pocket [s].
+        min_move_m: Nearer places are no pocket [m].
+        max_checks: Candidates tested for the person's passage, nearest first.
+        retry_after_s: After a stand that ended on ``hold_s`` (the person did not pass),
+            no pocket for this long [s]: the follower's own waiting has its turn.
     """
 
     after_s: float = 5.0
@@ -58,6 +66,9 @@ class PocketConfig:
     speed_mps: float = 0.3
     approach_s: float = 6.0
     hold_s: float = 15.0
+    min_move_m: float = 0.1
+    max_checks: int = 200
+    retry_after_s: float = 30.0
 
 
 def route_ahead(start_xy_m: np.ndarray, corners_m: np.ndarray, length_m: float) -> np.ndarray:
@@ -131,7 +142,7 @@ def find_pocket(
     """
     step = max(spec.resolution_m, 0.05)
     radii = np.arange(step, config.search_m + 1e-9, step)
-    angles = np.linspace(0.0, 2.0 * np.pi, 72, endpoint=False)
+    angles = np.linspace(0.0, 2.0 * np.pi, 36, endpoint=False)
     rr, aa = np.meshgrid(radii, angles, indexing="ij")
     cand = robot_xy_m + np.stack([rr * np.cos(aa), rr * np.sin(aa)], axis=-1).reshape(-1, 2)
     dist = rr.reshape(-1)
@@ -141,15 +152,66 @@ def find_pocket(
     if len(people_xy_m):
         d_people = np.hypot(*(cand[:, None, :] - people_xy_m[None]).transpose(2, 0, 1))
         ok &= (d_people - people_r_m[None]).min(axis=1) >= robot_radius_m + gap_m + 0.01
+    person_r = float(people_r_m.max(initial=0.25))
+    if can_pass(robot_xy_m, route_m, clear, spec, person_r, need):
+        return None  # the robot is not what holds the person up: moving would not help
+    ok &= dist >= config.min_move_m
+    tried = 0
     for k in np.argsort(np.where(ok, dist, np.inf), kind="stable"):
-        if not ok[k]:
+        if not ok[k] or tried >= config.max_checks:
             return None
         free = _segment_free(
             robot_xy_m, cand[k], people_xy_m, people_r_m, clear, spec, robot_radius_m, gap_m
         )
-        if free:
+        if not free:
+            continue
+        tried += 1
+        if can_pass(cand[k], route_m, clear, spec, person_r, need):
             return cand[k]
     return None
+
+
+def can_pass(
+    robot_xy_m: np.ndarray,
+    route_m: np.ndarray,
+    clear: np.ndarray,
+    spec: GridSpec,
+    person_r_m: float,
+    block_r_m: float,
+) -> bool:
+    """Whether a person can walk from the start of ``route_m`` to its end with the robot
+    standing at ``robot_xy_m``: both in one connected part of the cells with clearance
+    ``person_r_m`` [m], less a disc of
+    ``block_r_m`` [m] round the robot (a window round the
+    three points; the route's own segments may cut a corner the person walks round)."""
+    pts = np.vstack([route_m[:1], route_m[-1:], robot_xy_m.reshape(1, 2)])
+    stride = max(1, round(PASSAGE_RESOLUTION_M / spec.resolution_m))
+    res = spec.resolution_m
+    pad = 1.0 + block_r_m
+    j0 = max(int((pts[:, 0].min() - pad - spec.origin_x_m) / res), 0)
+    i0 = max(int((pts[:, 1].min() - pad - spec.origin_y_m) / res), 0)
+    j1 = min(int((pts[:, 0].max() + pad - spec.origin_x_m) / res) + 1, clear.shape[1])
+    i1 = min(int((pts[:, 1].max() + pad - spec.origin_y_m) / res) + 1, clear.shape[0])
+    ys = spec.origin_y_m + (np.arange(i0, i1, stride) + 0.5) * res
+    xs = spec.origin_x_m + (np.arange(j0, j1, stride) + 0.5) * res
+    gx, gy = np.meshgrid(xs, ys)
+    free = clear[i0:i1:stride, j0:j1:stride] >= person_r_m
+    # A person standing closer to a wall is still where they are, and a route may end
+    # closer to one than the gap they keep while walking.
+    for x, y in (route_m[0], route_m[-1]):
+        free |= np.hypot(gx - x, gy - y) <= 0.15
+    free &= np.hypot(gx - robot_xy_m[0], gy - robot_xy_m[1]) > block_r_m
+    labels, _ = ndimage.label(free)
+
+    def label_at(xy: np.ndarray) -> int:
+        j = (int((xy[0] - spec.origin_x_m) / res) - j0) // stride
+        i = (int((xy[1] - spec.origin_y_m) / res) - i0) // stride
+        if not (0 <= i < labels.shape[0] and 0 <= j < labels.shape[1]):
+            return 0
+        return int(labels[i, j])
+
+    start, end = label_at(route_m[0]), label_at(route_m[-1])
+    return start != 0 and start == end
 
 
 def _segment_free(
