@@ -44,8 +44,12 @@ behind; a robot-person contact can only come from the robot moving into a person
 Routes: 8-connected A* (:mod:`namo_cli.geometry.astar`) on a coarse copy of the grid
 (``route_resolution_m``), on cells with ``r_a + route_margin_m`` clearance (``r_a`` when
 that has no path), string-pulled into corners by line-of-sight tests on the fine distance
-transform. A person aims at its current corner and advances to the next one when within
-``corner_radius_m`` or when the next is in sight; a waypoint is reached within
+transform. A person aims at its current corner and advances to the next one when the
+next is in sight with ``r_a + route_margin_m`` clearance, or, within ``corner_radius_m``
+of the corner, in sight with ``r_a`` (less a cell) as the replanning test sees it (at 38a634d
+and before, within the radius it advanced blind: at a wall's end it then pressed
+against the wall towards a corner it could not see, re-planned, came back, and so on,
+while a robot stood beside the corner); a waypoint is reached within
 ``arrival_radius_m``; then the person draws another waypoint of its component. A person
 whose current corner stays out of sight for ``replan_after_s`` re-plans from where it is;
 one whose remaining route has not shrunk by ``give_up_progress_m`` for ``give_up_after_s``
@@ -472,11 +476,13 @@ def _crowd_substep(
         last = ncorn[a] - 1
         px, py = pos[a, 0], pos[a, 1]
         while k < last:
+            nx, ny = corners[a, k + 1, 0], corners[a, k + 1, 1]
             close = math.hypot(corners[a, k, 0] - px, corners[a, k, 1] - py) < corner_r
-            if close or segment_clear(
-                px, py, corners[a, k + 1, 0], corners[a, k + 1, 1],
-                clear, x0, y0, res, radii[a] + route_margin,
-            ):  # fmt: skip
+            # Near a corner, the next one counts once it is in sight (as the replanning
+            # test sees it): past a wall's end, not through it.
+            if (
+                close and segment_clear(px, py, nx, ny, clear, x0, y0, res, radii[a] - res)
+            ) or segment_clear(px, py, nx, ny, clear, x0, y0, res, radii[a] + route_margin):
                 k += 1
             else:
                 break
