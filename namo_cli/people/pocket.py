@@ -188,10 +188,10 @@ def can_pass(
     stride = max(1, round(PASSAGE_RESOLUTION_M / spec.resolution_m))
     res = spec.resolution_m
     pad = 1.0 + block_r_m
-    j0 = max(int((pts[:, 0].min() - pad - spec.origin_x_m) / res), 0)
-    i0 = max(int((pts[:, 1].min() - pad - spec.origin_y_m) / res), 0)
-    j1 = min(int((pts[:, 0].max() + pad - spec.origin_x_m) / res) + 1, clear.shape[1])
-    i1 = min(int((pts[:, 1].max() + pad - spec.origin_y_m) / res) + 1, clear.shape[0])
+    lo = spec.world_to_cell(pts[:, 0].min() - pad, pts[:, 1].min() - pad)
+    hi = spec.world_to_cell(pts[:, 0].max() + pad, pts[:, 1].max() + pad)
+    i0, j0 = max(lo[0], 0), max(lo[1], 0)
+    i1, j1 = min(hi[0] + 1, clear.shape[0]), min(hi[1] + 1, clear.shape[1])
     ys = spec.origin_y_m + (np.arange(i0, i1, stride) + 0.5) * res
     xs = spec.origin_x_m + (np.arange(j0, j1, stride) + 0.5) * res
     gx, gy = np.meshgrid(xs, ys)
@@ -204,8 +204,8 @@ def can_pass(
     labels, _ = ndimage.label(free)
 
     def label_at(xy: np.ndarray) -> int:
-        j = (int((xy[0] - spec.origin_x_m) / res) - j0) // stride
-        i = (int((xy[1] - spec.origin_y_m) / res) - i0) // stride
+        row, col = spec.world_to_cell(float(xy[0]), float(xy[1]))
+        i, j = (row - i0) // stride, (col - j0) // stride
         if not (0 <= i < labels.shape[0] and 0 <= j < labels.shape[1]):
             return 0
         return int(labels[i, j])
